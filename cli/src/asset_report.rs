@@ -101,8 +101,15 @@ pub struct MapReport {
     pub coverage: f64,
     /// Percentage of texels whose rays missed the high mesh (normal and height maps).
     pub miss_percent: Option<f64>,
-    /// Rays traced.
+    /// Rays traced (AO), or samples traced (normal and height maps).
     pub rays: Option<u64>,
+    /// Normal and height maps: the ray window in front of the low surface, world units.
+    pub max_front: Option<f64>,
+    /// Normal and height maps: the ray window behind the low surface, world units.
+    pub max_back: Option<f64>,
+    /// Height maps: a stored value `v` means the signed distance `(2v - 1) * height_window`
+    /// world units from the low surface to the high one along the low normal (+ outward).
+    pub height_window: Option<f64>,
     /// The baker's own time (without file IO).
     pub bake_seconds: f64,
     /// The compressed texture.

@@ -36,7 +36,7 @@ pub fn stage_count(asset: &Asset) -> u64 {
     let c = &asset.config;
     2 + !c.atlas.use_existing_uvs as u64
         + c.maps.ao.is_some() as u64
-        + c.maps.normal.is_some() as u64
+        + (c.maps.normal.is_some() || c.maps.height.is_some()) as u64
         + c.textures.len() as u64
 }
 
@@ -96,10 +96,13 @@ impl Run<'_> {
         };
         let file = self.file_name(name, ext);
         let decoded0 = tex.level_image(0)?;
-        let (psnr_db, angular_error_deg) = if normal {
-            (None, crate::gates::mean_angular_error(&normal_rgb(&decoded0), &normal_rgb(&chain.levels[0])))
+        // PSNR over the channels the format stores (for a normal map too: what `textures.min_psnr`
+        // gates), and for a normal map also the mean angle between decoded and source vectors.
+        let psnr_db = channel_psnr(&decoded0, &chain.levels[0], enc.format);
+        let angular_error_deg = if normal {
+            crate::gates::mean_angular_error(&normal_rgb(&decoded0), &normal_rgb(&chain.levels[0]))
         } else {
-            (channel_psnr(&decoded0, &chain.levels[0], enc.format), None)
+            None
         };
         for i in 0..tex.levels.len() {
             let level = if i == 0 { decoded0.clone() } else { tex.level_image(i)? };
@@ -152,10 +155,8 @@ impl Run<'_> {
             png,
             nan_texels,
             coverage: covered as f64 / baked.len().max(1) as f64,
-            miss_percent: None,
-            rays: None,
             bake_seconds: seconds,
-            texture: None,
+            ..MapReport::default()
         })
     }
 
@@ -184,7 +185,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
     };
     let mut run = Run { asset, bar, baked: Baked { files: Vec::new(), report, pictures: Vec::new() } };
 
-    let (mut low, _high, occluders) = run.stage("load", |r| {
+    let (mut low, high, occluders) = run.stage("load", |r| {
         let low = r.load(&c.inputs.low, "low mesh")?;
         let high = c.inputs.high.as_ref().map(|p| r.load(p, "high mesh")).transpose()?;
         let occluders =
@@ -254,6 +255,17 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
             Ok(())
         })?;
     }
+    if c.maps.normal.is_some() || c.maps.height.is_some() {
+        // `resolve` refuses normal/height maps without `inputs.high`; checked again here so a
+        // config built some other way still fails with the file and the field.
+        let Some(high) = high.as_ref() else {
+            return Err(CliError::file(
+                &asset.file,
+                "missing `inputs.high` (the high-poly mesh the normal and height maps come from)",
+            ));
+        };
+        run.stage("normal", |r| normal_and_height(r, &low, high))?;
+    }
 
     for t in &c.textures {
         run.stage(&format!("texture {}", t.name), |r| {
@@ -288,6 +300,77 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
         })?;
     }
     Ok(run.baked)
+}
+
+/// The normal baker's options from `[maps.normal]` (its defaults when only `[maps.height]` is
+/// set: the height map shares the normal map's rays).
+fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal::NormalBakeOptions {
+    let mut o =
+        kiln_bake::normal::NormalBakeOptions { height_map: c.maps.height.is_some(), ..Default::default() };
+    match (&c.maps.normal, &c.maps.height) {
+        (Some(n), _) => {
+            o.width = n.resolution;
+            o.height = n.resolution;
+            o.max_front = n.max_front;
+            o.max_back = n.max_back;
+            o.y_down = n.y_down;
+            o.samples_per_texel = n.samples_per_texel;
+            o.match_by_name = n.match_by_name;
+            o.ignore_backfaces = n.ignore_backfaces;
+            o.dilate = n.dilate;
+        }
+        (None, Some(h)) => {
+            o.width = h.resolution;
+            o.height = h.resolution;
+            o.dilate = crate::config::DEFAULT_DILATE;
+        }
+        (None, None) => {}
+    }
+    o
+}
+
+/// The normal stage: one `kiln_bake::normal` bake of `high` onto `low` (whose MikkTSpace
+/// tangents, generated in the mesh stage, are the ones written with the mesh), giving the
+/// normal map (BC5 by default, renormalised chart-aware mips) and/or the height map (BC4 by
+/// default, stored as `0.5 + 0.5 * h / window`).
+fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh) -> Result<(), CliError> {
+    let c = &r.asset.config;
+    let opts = normal_options(c);
+    let baked = kiln_bake::normal::bake_normal_map(low, high, None, &opts).map_err(|e| {
+        let key = if c.maps.normal.is_some() { "maps.normal" } else { "maps.height" };
+        CliError::Usage(format!("{}: {key}: {e}", r.asset.file.display()))
+    })?;
+    let s = &baked.stats;
+    let coverage = mask_image(&baked.coverage, opts.width, opts.height);
+    let window = s.max_front.max(s.max_back);
+    let describe = |report: &mut MapReport| {
+        report.miss_percent = Some(s.miss_percent);
+        report.rays = Some(s.samples as u64);
+        report.max_front = Some(s.max_front as f64);
+        report.max_back = Some(s.max_back as f64);
+    };
+    if s.degenerate_frames > 0 {
+        r.warn(format!("normal map: {} samples had a degenerate tangent frame", s.degenerate_frames));
+    }
+    if let Some(n) = &c.maps.normal {
+        let mut report = r.map_report("normal", &baked.normal, &baked.coverage, s.bake_seconds)?;
+        describe(&mut report);
+        report.texture = Some(r.encode("normal", &baked.normal, &n.encode, Some(&coverage), true)?);
+        r.baked.report.maps.push(report);
+    }
+    if let (Some(h), Some(distances)) = (&c.maps.height, &baked.height) {
+        let mut image = distances.clone();
+        for v in &mut image.data {
+            *v = (0.5 + 0.5 * *v / window).clamp(0.0, 1.0);
+        }
+        // The same rays as the normal map: the bake time is that one bake's.
+        let mut report = r.map_report("height", &image, &baked.coverage, s.bake_seconds)?;
+        describe(&mut report);
+        report.height_window = Some(window as f64);
+        report.texture = Some(r.encode("height", &image, &h.encode, Some(&coverage), false)?);
+        r.baked.report.maps.push(report);
+    }
+    Ok(())
 }
 
 /// A chart mask as a one-channel image (1 inside a chart), what the mip chain re-dilates by.

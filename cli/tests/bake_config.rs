@@ -37,6 +37,20 @@ fn missing_required_field_names_it() {
 }
 
 #[test]
+fn normal_map_without_high_poly_exits_2_naming_the_file_and_field() {
+    let dir = scratch("nohigh");
+    write(&dir, "n.bake.toml", "schema = 1\n[inputs]\nlow = \"l.obj\"\n[maps.normal]\n");
+    write(&dir, "h.bake.toml", "schema = 1\n[inputs]\nlow = \"l.obj\"\n[maps.height]\n");
+    for (file, cmd) in [("n.bake.toml", "bake"), ("h.bake.toml", "bake"), ("n.bake.toml", "config")] {
+        let o = run_in(&dir, &[cmd, file]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        let t = text(&o);
+        assert!(t.contains(&format!("kiln: {file}: missing `inputs.high`")), "{t}");
+    }
+    assert!(!dir.join("out").exists(), "nothing baked");
+}
+
+#[test]
 fn folder_defaults_are_overridden_and_paths_rebased() {
     let dir = scratch("layers");
     write(
@@ -109,4 +123,7 @@ fn readme_schema_example_is_a_valid_config() {
     assert_eq!(v["maps"]["ao"]["samples"], 256);
     assert_eq!(v["textures"][0]["mips"]["wrap"], "repeat");
     assert_eq!(v["gates"]["golden"]["max_angular_error"], 2.0);
+    assert_eq!(v["maps"]["normal"]["format"], "bc5");
+    assert_eq!(v["maps"]["normal"]["mips"]["normal_map"], true);
+    assert_eq!(v["maps"]["height"]["resolution"], v["maps"]["normal"]["resolution"]);
 }

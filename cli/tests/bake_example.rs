@@ -46,6 +46,10 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
         "crate_atlas.png",
         "crate_ao.png",
         "crate_ao.ktx2",
+        "crate_normal.png",
+        "crate_normal.ktx2",
+        "crate_height.png",
+        "crate_height.ktx2",
         "crate_wood_albedo.ktx2",
         "report.json",
         "report.html",
@@ -56,11 +60,20 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["atlas"]["overlaps"], 0);
     assert!(report["gates"].as_array().unwrap().iter().all(|g| g["passed"] == true), "{:#}", report["gates"]);
+    normal_and_height_maps_are_right(&out, &report);
 
     // Byte-identical outputs on another thread count.
     let o = run_in(&dir, &["bake", config, "--out", "b", "--jobs", "2"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    for f in ["crate.glb", "crate_atlas.png", "crate_ao.png", "crate_ao.ktx2", "crate_wood_albedo.ktx2"] {
+    for f in [
+        "crate.glb",
+        "crate_atlas.png",
+        "crate_ao.png",
+        "crate_ao.ktx2",
+        "crate_normal.ktx2",
+        "crate_height.ktx2",
+        "crate_wood_albedo.ktx2",
+    ] {
         assert!(
             std::fs::read(out.join(f)).unwrap() == std::fs::read(dir.join("b/crate").join(f)).unwrap(),
             "{f} differs"
@@ -105,4 +118,79 @@ fn a_killed_bake_leaves_the_previous_outputs_intact() {
     write(&dir, "k.bake.toml", &config(8));
     let o = run_in(&dir, &["bake", "."]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("k: unchanged"), "{}", text(&o));
+}
+
+/// The baked normal map decoded from its BC5 level 0 as 3 channels (z rebuilt).
+fn decoded_normal_map(path: &std::path::Path) -> kiln_bake::Image {
+    let tex = kiln_bake::texture::Texture::read(path).unwrap();
+    let two = tex.level_image(0).unwrap();
+    assert_eq!(two.channels, 2, "BC5 decodes to two channels");
+    let mut data = Vec::with_capacity(two.data.len() / 2 * 3);
+    for p in two.data.chunks_exact(2) {
+        let (x, y) = (p[0] * 2.0 - 1.0, p[1] * 2.0 - 1.0);
+        let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+        data.extend_from_slice(&[p[0], p[1], z * 0.5 + 0.5]);
+    }
+    kiln_bake::Image { data, channels: 3, ..two }
+}
+
+/// The normal and height maps of the example: reported, gated, complete mip chains, and the
+/// normal map — decoded from the BC5 file with the written mesh's own MikkTSpace frame — agrees
+/// with the high-poly normal found independently (`kiln_bake::normal_verify`), while the same map
+/// read with green flipped or red/green swapped (the usual wiring mistakes) does not.
+fn normal_and_height_maps_are_right(out: &std::path::Path, report: &serde_json::Value) {
+    use kiln_bake::normal_verify::{verify_normal_map, HighReference, VerifyOptions};
+    let maps = report["maps"].as_array().unwrap();
+    let map = |name: &str| maps.iter().find(|m| m["name"] == name).unwrap_or_else(|| panic!("no {name} map"));
+    let (normal, height) = (map("normal"), map("height"));
+    for m in [normal, height] {
+        let miss = m["miss_percent"].as_f64().expect("miss_percent reported");
+        assert!(miss <= 0.5, "{miss}% of the texels missed the sculpt");
+        assert!(m["bake_seconds"].as_f64().unwrap() > 0.0);
+        assert_eq!(m["texture"]["levels"], 10, "512 → 1: ten levels");
+    }
+    assert_eq!(normal["texture"]["format"], "bc5");
+    assert_eq!(height["texture"]["format"], "bc4");
+    let gates = report["gates"].as_array().unwrap();
+    for name in ["normal", "height"] {
+        assert!(
+            gates
+                .iter()
+                .any(|g| g["gate"] == "maps.max_miss_percent" && g["subject"] == name && g["passed"] == true),
+            "the miss gate measured the {name} map: {gates:#?}"
+        );
+    }
+    let tex = kiln_bake::texture::Texture::read(&out.join("crate_normal.ktx2")).unwrap();
+    assert_eq!(tex.levels.len(), kiln_bake::texture::full_chain_len(tex.width, tex.height));
+    for i in 0..tex.levels.len() {
+        tex.level_image(i).unwrap();
+    }
+
+    let low = kiln_bake::io::mesh::read_mesh(&out.join("crate.glb")).unwrap();
+    assert!(low.tangents.is_some(), "the mesh is written with the tangents the map is baked in");
+    let high = kiln_bake::io::mesh::read_mesh(&fixtures().join("crate/crate_high.glb")).unwrap();
+    let reference = HighReference::new(&high);
+    let decoded = decoded_normal_map(&out.join("crate_normal.ktx2"));
+    let window = normal["max_front"].as_f64().unwrap() as f32;
+    let opts = VerifyOptions { front: window, back: window, stride: 2, ..VerifyOptions::default() };
+    let good = verify_normal_map(&low, &reference, &decoded, None, &opts).unwrap();
+    let mut flipped = decoded.clone();
+    let mut swapped = decoded.clone();
+    for (f, s) in flipped.data.chunks_exact_mut(3).zip(swapped.data.chunks_exact_mut(3)) {
+        f[1] = 1.0 - f[1];
+        s.swap(0, 1);
+    }
+    let flipped = verify_normal_map(&low, &reference, &flipped, None, &opts).unwrap();
+    let swapped = verify_normal_map(&low, &reference, &swapped, None, &opts).unwrap();
+    eprintln!(
+        "normal map vs sculpt: {good:?}\ny flipped: {:?}\nr/g swapped: {:?}",
+        flipped.error, swapped.error
+    );
+    assert!(good.texels > 10_000 && good.error.count * 10 > good.texels * 9, "{good:?}");
+    // Measured: mean 0.36°, p95 0.77° (BC5 and 8-bit quantisation, bilinear frame); a flipped
+    // or swapped map: mean ≈ 23°, p95 ≈ 52°.
+    assert!(good.error.mean_deg < 1.0 && good.error.p95_deg < 2.5, "{good:?}");
+    for wrong in [flipped.error, swapped.error] {
+        assert!(wrong.mean_deg > 10.0 && wrong.p95_deg > 20.0, "a miswired map would pass: {wrong:?}");
+    }
 }

@@ -21,6 +21,8 @@ use std::path::{Component, Path, PathBuf};
 pub const ASSET_SUFFIX: &str = ".bake.toml";
 /// The name of folder-default files.
 pub const DEFAULTS_FILE: &str = "kiln.toml";
+/// Default dilation of baked maps into the padding, texels.
+pub const DEFAULT_DILATE: u32 = 8;
 
 /// One asset, loaded and resolved.
 #[derive(Debug, Clone)]
@@ -358,7 +360,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
         resolution: l.resolution.unwrap_or(map_res),
         samples: l.samples.unwrap_or(256),
         max_distance: l.max_distance,
-        dilate: l.dilate.unwrap_or(8),
+        dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
         encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc4, false),
     });
     let normal = m.normal.filter(|l| l.enabled != Some(false)).map(|l| NormalMap {
@@ -369,13 +371,13 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
         samples_per_texel: l.samples_per_texel.unwrap_or(1),
         match_by_name: l.match_by_name.unwrap_or(false),
         ignore_backfaces: l.ignore_backfaces.unwrap_or(false),
-        dilate: l.dilate.unwrap_or(8),
+        dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
         encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc5, true),
     });
-    let height = m
-        .height
-        .filter(|l| l.enabled != Some(false))
-        .map(|l| HeightMap { encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc4, false) });
+    let height = m.height.filter(|l| l.enabled != Some(false)).map(|l| HeightMap {
+        resolution: normal.as_ref().map_or(map_res, |n| n.resolution),
+        encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc4, false),
+    });
     if (normal.is_some() || height.is_some()) && inputs.high.is_none() {
         return Err(missing(
             file,

@@ -114,9 +114,14 @@ pub struct NormalMap {
     pub encode: Encode,
 }
 
-/// `[maps.height]`.
+/// `[maps.height]`: baked from the normal baker's rays, so it shares the normal map's
+/// resolution and ray window (the defaults of `[maps.normal]` when that table is absent).
+/// Stored as `0.5 + 0.5 * h / window` (h the signed distance in world units, + outward; window =
+/// the larger of the front and back distances), so 0.5 is the low surface.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct HeightMap {
+    /// Size in texels (the normal map's).
+    pub resolution: u32,
     /// Compression and mips.
     #[serde(flatten)]
     pub encode: Encode,
