@@ -14,31 +14,6 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-const XATLAS_SCRIPT: &str = r#"
-import json, sys, time
-import numpy as np, xatlas
-src, dst = sys.argv[1], sys.argv[2]
-pos, faces = [], []
-for line in open(src):
-    p = line.split()
-    if not p: continue
-    if p[0] == 'v': pos.append([float(x) for x in p[1:4]])
-    elif p[0] == 'f':
-        idx = [int(t.split('/')[0]) for t in p[1:]]
-        idx = [i - 1 if i > 0 else len(pos) + i for i in idx]
-        for k in range(1, len(idx) - 1): faces.append([idx[0], idx[k], idx[k + 1]])
-pos = np.asarray(pos, dtype=np.float32); faces = np.asarray(faces, dtype=np.uint32)
-atlas = xatlas.Atlas(); atlas.add_mesh(pos, faces)
-pack = xatlas.PackOptions(); pack.resolution = 1024; pack.padding = 4; pack.bruteForce = False
-t = time.perf_counter(); atlas.generate(pack_options=pack); dt = time.perf_counter() - t
-vmap, ind, uv = atlas[0]
-with open(dst, 'w') as out:
-    for v in pos[vmap]: out.write('v %r %r %r\n' % tuple(float(c) for c in v))
-    for t in uv: out.write('vt %r %r\n' % (float(t[0]), 1.0 - float(t[1])))
-    for f in ind + 1: out.write('f %d/%d %d/%d %d/%d\n' % (f[0], f[0], f[1], f[1], f[2], f[2]))
-print(json.dumps({'width': atlas.width, 'height': atlas.height, 'seconds': dt}))
-"#;
-
 struct Row {
     util: f64,
     l2: f64,
@@ -50,13 +25,7 @@ struct Row {
 }
 
 fn measure(python: &std::path::Path, path: &std::path::Path, res: &str, seconds: f64) -> Row {
-    let out = Command::new(python)
-        .arg(common::workspace().join("../shared/tools/atlas_metrics.py"))
-        .arg(path)
-        .args(["--resolution", res, "--padding", "4"])
-        .output()
-        .expect("atlas_metrics.py");
-    let m: serde_json::Value = serde_json::from_slice(&out.stdout).expect("metrics JSON");
+    let m = common::metrics_at(python, path, res, 4);
     let f = |a: &str, b: &str| m[a][b].as_f64().unwrap_or(f64::NAN);
     Row {
         util: f("utilization", "texel_coverage"),
@@ -111,7 +80,7 @@ fn main() {
             let xobj = tmp.join(format!("{name}.xatlas.obj"));
             let out = Command::new(&python)
                 .arg("-c")
-                .arg(XATLAS_SCRIPT)
+                .arg(common::XATLAS_SCRIPT)
                 .arg(&src)
                 .arg(&xobj)
                 .output()

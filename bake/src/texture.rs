@@ -157,6 +157,26 @@ pub struct Texture {
 }
 
 impl Texture {
+    /// A texture of `n` levels filled with a byte pattern that differs per level and per byte
+    /// (`k * stride + level`), for the container round-trip tests.
+    #[cfg(test)]
+    pub(crate) fn patterned(
+        format: TextureFormat,
+        srgb: bool,
+        w: u32,
+        h: u32,
+        n: usize,
+        stride: usize,
+    ) -> Self {
+        let levels = (0..n)
+            .map(|i| {
+                let (lw, lh) = level_dims(w, h, i);
+                (0..format.level_bytes(lw, lh)).map(|k| (k * stride + i) as u8).collect()
+            })
+            .collect();
+        Texture { format, srgb, width: w, height: h, levels }
+    }
+
     /// Size of level `i`.
     pub fn level_dims(&self, i: usize) -> (u32, u32) {
         level_dims(self.width, self.height, i)

@@ -5,9 +5,11 @@ use kiln_atlas::Atlas;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The workspace root.
+/// The workspace root: the nearest folder above the including crate that holds `Cargo.lock`
+/// (this module is shared by kiln-atlas's tests and the root crate's `tests/atlas_xatlas.rs`).
 pub fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("atlas/ has a parent").to_path_buf()
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest.ancestors().find(|p| p.join("Cargo.lock").is_file()).unwrap_or(manifest).to_path_buf()
 }
 
 /// `../shared/fixtures/meshes`, if present.
@@ -76,15 +78,53 @@ pub fn write_obj(path: &Path, positions: &[[f32; 3]], atlas: &Atlas) {
     std::fs::write(path, s).expect("write obj");
 }
 
-/// Runs atlas_metrics.py on a file and returns its JSON report.
+/// Runs atlas_metrics.py on a file at 1024² and returns its JSON report.
 pub fn metrics(python: &Path, mesh: &Path, padding: u32) -> serde_json::Value {
+    metrics_at(python, mesh, "1024", padding)
+}
+
+/// Runs atlas_metrics.py on a file at `resolution` (`N` or `WxH`) and returns its JSON report.
+pub fn metrics_at(python: &Path, mesh: &Path, resolution: &str, padding: u32) -> serde_json::Value {
     let tool = workspace().join("../shared/tools/atlas_metrics.py");
     let out = std::process::Command::new(python)
         .arg(tool)
         .arg(mesh)
-        .args(["--resolution", "1024", "--padding", &padding.to_string()])
+        .args(["--resolution", resolution, "--padding", &padding.to_string()])
         .output()
         .expect("run atlas_metrics.py");
-    assert!(out.status.success(), "atlas_metrics.py failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "atlas_metrics.py {}: {}",
+        mesh.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("metrics JSON")
 }
+
+/// The PyPI xatlas run the comparisons use: `python -c XATLAS_SCRIPT in.obj out.obj` unwraps with
+/// xatlas at 1024 / padding 4 (no brute force), writes its atlas as OBJ and prints
+/// `{"width", "height", "seconds"}` (seconds: `generate` alone).
+pub const XATLAS_SCRIPT: &str = r#"
+import json, sys, time
+import numpy as np, xatlas
+src, dst = sys.argv[1], sys.argv[2]
+pos, faces = [], []
+for line in open(src):
+    p = line.split()
+    if not p: continue
+    if p[0] == 'v': pos.append([float(x) for x in p[1:4]])
+    elif p[0] == 'f':
+        idx = [int(t.split('/')[0]) for t in p[1:]]
+        idx = [i - 1 if i > 0 else len(pos) + i for i in idx]
+        for k in range(1, len(idx) - 1): faces.append([idx[0], idx[k], idx[k + 1]])
+pos = np.asarray(pos, dtype=np.float32); faces = np.asarray(faces, dtype=np.uint32)
+atlas = xatlas.Atlas(); atlas.add_mesh(pos, faces)
+pack = xatlas.PackOptions(); pack.resolution = 1024; pack.padding = 4; pack.bruteForce = False
+t = time.perf_counter(); atlas.generate(pack_options=pack); dt = time.perf_counter() - t
+vmap, ind, uv = atlas[0]
+with open(dst, 'w') as out:
+    for v in pos[vmap]: out.write('v %r %r %r\n' % tuple(float(c) for c in v))
+    for t in uv: out.write('vt %r %r\n' % (float(t[0]), 1.0 - float(t[1])))
+    for f in ind + 1: out.write('f %d/%d %d/%d %d/%d\n' % (f[0], f[0], f[1], f[1], f[2], f[2]))
+print(json.dumps({'width': atlas.width, 'height': atlas.height, 'seconds': dt}))
+"#;

@@ -278,13 +278,7 @@ mod tests {
     use super::*;
 
     fn sample(format: TextureFormat, srgb: bool, w: u32, h: u32, n: usize) -> Texture {
-        let levels = (0..n)
-            .map(|i| {
-                let (lw, lh) = level_dims(w, h, i);
-                (0..format.level_bytes(lw, lh)).map(|k| (k * 5 + i) as u8).collect()
-            })
-            .collect();
-        Texture { format, srgb, width: w, height: h, levels }
+        Texture::patterned(format, srgb, w, h, n, 5)
     }
 
     #[test]
