@@ -105,6 +105,32 @@ fn cases() -> Vec<Case> {
             },
         },
         Case {
+            name: "normal",
+            setup: |d| {
+                let low = copy_fixture("crate/crate_low.obj", d);
+                let high = copy_fixture("crate/crate_high.glb", d);
+                s(&[
+                    "normal",
+                    "--low",
+                    &format!("{{in}}/{low}"),
+                    "--high",
+                    &format!("{{in}}/{high}"),
+                    "-o",
+                    "{out}/n.png",
+                    "--resolution",
+                    "128",
+                    "--samples-per-texel",
+                    "4",
+                    "--height",
+                    "{out}/h.exr",
+                    "--miss-mask",
+                    "{out}/miss.png",
+                    "--report",
+                    "{out}/r.json",
+                ])
+            },
+        },
+        Case {
             name: "compress",
             setup: |d| {
                 let i = copy_fixture("crate/wood_albedo.png", d);
