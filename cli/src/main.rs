@@ -10,6 +10,7 @@ mod error;
 mod gates;
 mod html;
 mod incremental;
+mod memory;
 mod pipeline;
 mod progress;
 mod report;

@@ -2,9 +2,10 @@
 //! `--per-vertex`, into the COLOR_0 of a glb).
 
 use crate::error::CliError;
+use crate::memory;
 use crate::progress;
 use crate::report::write_report;
-use kiln_bake::ao::{bake_ao_map, bake_ao_vertices, estimate_memory, AoSettings};
+use kiln_bake::ao::{bake_ao_map, bake_ao_vertices, AoSettings};
 use kiln_bake::io::gltf::MeshExtras;
 use kiln_bake::io::image::{write_image, BitDepth};
 use kiln_bake::io::mesh::{read_mesh, write_mesh};
@@ -42,9 +43,10 @@ pub struct Args {
     /// Bake AO per vertex into the COLOR_0 of a glb instead of a texture.
     #[arg(long)]
     pub per_vertex: bool,
-    /// Refuse bakes whose estimated peak memory exceeds this (bytes, or with K/M/G suffix).
-    #[arg(long, default_value = "4G")]
-    pub max_memory: String,
+    /// Refuse bakes whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
+    /// default: 3/4 of the machine's available memory (see `memory.rs`).
+    #[arg(long)]
+    pub max_memory: Option<String>,
     /// Write a JSON report here.
     #[arg(long)]
     pub report: Option<PathBuf>,
@@ -88,9 +90,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             return Err(CliError::Usage(format!("--max-distance: must be positive (got {d})")));
         }
     }
-    let max_memory = parse_size(&args.max_memory).ok_or_else(|| {
-        CliError::Usage(format!("--max-memory: cannot read '{}' (e.g. 512M, 4G)", args.max_memory))
-    })?;
+    let max_memory = memory::limit(args.max_memory.as_deref())?;
     let ext = args.output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match (args.per_vertex, ext.as_str()) {
         (false, "png" | "exr") | (true, "glb") => {}
@@ -142,16 +142,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 kiln_bake::raster::MAX_RESOLUTION
             )));
         }
-        let need = estimate_memory(triangles, args.resolution, args.resolution);
-        if need > max_memory {
-            return Err(CliError::Usage(format!(
-                "{}: a {r}x{r} bake needs about {} MiB, over --max-memory {} MiB",
-                args.mesh.display(),
-                need >> 20,
-                max_memory >> 20,
-                r = args.resolution
-            )));
-        }
+        let bits = if ext == "exr" { 32 } else { args.bits as u32 };
+        let need = memory::ao_map(&mesh, &occluders, args.resolution, args.resolution, bits);
+        memory::check(&args.mesh, &format!("a {r}x{r} AO bake", r = args.resolution), need, max_memory)?;
         let res = args.resolution;
         let bar = progress::bar(res as u64 * res as u64, "ao", args.quiet);
         let ao = bake_ao_map(&mesh, &occluder_refs, res, res, &settings, &|n| bar.inc(n))
@@ -228,18 +221,4 @@ fn parse_bits(s: &str) -> Result<u8, String> {
         "16" => Ok(16),
         _ => Err(format!("'{s}' is not 8 or 16")),
     }
-}
-
-/// Bytes from `4096`, `512K`, `64M`, `4G` (powers of 1024).
-fn parse_size(s: &str) -> Option<u64> {
-    let s = s.trim();
-    let (num, mult) = match s.char_indices().last()? {
-        (i, 'k' | 'K') => (&s[..i], 1u64 << 10),
-        (i, 'm' | 'M') => (&s[..i], 1 << 20),
-        (i, 'g' | 'G') => (&s[..i], 1 << 30),
-        (i, 't' | 'T') => (&s[..i], 1 << 40),
-        _ => (s, 1),
-    };
-    let v: f64 = num.trim().parse().ok()?;
-    (v.is_finite() && v >= 0.0).then_some((v * mult as f64) as u64)
 }

@@ -81,6 +81,10 @@ pub struct Args {
     /// keep the low normal.
     #[arg(long)]
     pub miss_color: Option<String>,
+    /// Refuse bakes whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
+    /// default: 3/4 of the machine's available memory (see `memory.rs`).
+    #[arg(long)]
+    pub max_memory: Option<String>,
     /// Write a JSON report here.
     #[arg(long)]
     pub report: Option<PathBuf>,
@@ -153,6 +157,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             kiln_bake::raster::MAX_RESOLUTION
         )));
     }
+    let max_memory = crate::memory::limit(args.max_memory.as_deref())?;
     let low = read_mesh(&args.low)?;
     if low.uvs.is_none() {
         return Err(CliError::file(&args.low, "the low mesh has no UVs (run `kiln atlas` first)"));
@@ -175,6 +180,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
         None => None,
     };
+    let bits = if args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) { 32 } else { args.bits };
+    let need = crate::memory::normal_map(
+        &low,
+        &high,
+        cage.is_some(),
+        args.resolution,
+        args.resolution,
+        args.samples_per_texel,
+        args.height.is_some(),
+        bits,
+    );
+    crate::memory::check(&args.low, &format!("a {r}x{r} normal bake", r = args.resolution), need, max_memory)?;
     let max_back = args.max_back.or(args.max_front);
     if args.cage.is_none() && args.max_front == Some(0.0) && max_back == Some(0.0) {
         return Err(CliError::Usage("--max-front/--max-back: the ray window is empty".into()));

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod example_asset;
+pub mod rss;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

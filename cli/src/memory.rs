@@ -1,0 +1,219 @@
+//! Memory limits of the baking subcommands (`kiln ao`, `kiln normal`, `kiln bake`): the
+//! `--max-memory` value and its default sized to the machine, an estimate of a bake's peak
+//! resident memory, and the check that refuses a bake whose estimate is over the limit before
+//! any work is done (exit 2, one line, nothing written) instead of an out-of-memory kill half-way.
+//!
+//! **Default limit**: three quarters of `MemAvailable` in `/proc/meminfo` (memory that can be
+//! had now without swapping), lowered to the cgroup v2 `memory.max` when that is smaller; when
+//! `/proc/meminfo` cannot be read, [`FALLBACK_LIMIT`] (4 GiB).
+//!
+//! **Estimates** are upper bounds of the peak resident set in bytes: a fixed process base
+//! ([`PROCESS_BASE`]: the binary, the allocator's arenas, rayon's thread stacks), the meshes as
+//! loaded (counted exactly from their vectors, plus a copy of the low mesh for generated tangents),
+//! and the bake's own buffers at their peak: the ray BVH per triangle, every per-texel buffer
+//! sized for the whole map (whatever the UV coverage), the rasterizer's per-thread tile samples,
+//! and the encoded output files, which are all held in memory before the first one is written.
+//! The per-buffer sizes are those of `kiln_bake::{ao, normal, raster, dilate, ray}` as written.
+//! `cli/tests/memory_limits.rs` measures the peak RSS of real bakes (`wait4` `ru_maxrss`) and
+//! checks measured ≤ estimate ≤ 4 × measured.
+
+use crate::error::CliError;
+use kiln_bake::Mesh;
+use std::path::Path;
+
+/// The limit used when the machine's memory cannot be read.
+pub const FALLBACK_LIMIT: u64 = 4 << 30;
+
+/// Resident memory of a `kiln` process before any bake buffer: binary and libraries, allocator
+/// arenas, thread stacks (measured: 5.8 MiB for `kiln info` on a quad, 7 MiB for a 16² AO bake).
+pub const PROCESS_BASE: u64 = 8 << 20;
+
+/// Bytes per triangle of a ray scene ([`kiln_bake::ray::Scene`]) at its peak, with the obvhs
+/// builder's temporaries and the loader's transient copies: measured 410–440 B per triangle
+/// beyond the final mesh on 45k-, 49k- and 180k-triangle meshes (the crate's glb sculpt and OBJ
+/// grids); the final structures alone are ~140 B (build triangles 48, leaf triangles 64, indices
+/// and CWBVH nodes ~30).
+const BVH_BYTES_PER_TRIANGLE: u64 = 480;
+
+/// Bytes per rasterizer sample held per tile and thread (a `TexelSample` with slack).
+const SAMPLE_BYTES: u64 = 96;
+
+/// `--max-memory` as given, or the machine default; parse errors are usage errors.
+pub fn limit(arg: Option<&str>) -> Result<u64, CliError> {
+    match arg {
+        Some(s) => parse_size(s)
+            .ok_or_else(|| CliError::Usage(format!("--max-memory: cannot read '{s}' (e.g. 512M, 4G)"))),
+        None => Ok(default_limit()),
+    }
+}
+
+/// The default `--max-memory` (see the module doc).
+pub fn default_limit() -> u64 {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok();
+    let field = |name: &str| -> Option<u64> {
+        let line = meminfo.as_deref()?.lines().find(|l| l.starts_with(name))?;
+        let kib: u64 = line[name.len()..].trim().trim_end_matches("kB").trim().parse().ok()?;
+        Some(kib << 10)
+    };
+    let Some(available) = field("MemAvailable:").or_else(|| field("MemTotal:")) else {
+        return FALLBACK_LIMIT;
+    };
+    let mut limit = available / 4 * 3;
+    if let Some(cgroup) = std::fs::read_to_string("/sys/fs/cgroup/memory.max")
+        .ok()
+        .and_then(|s| s.trim().parse::<u64>().ok())
+    {
+        limit = limit.min(cgroup / 4 * 3);
+    }
+    limit
+}
+
+/// Bytes from `4096`, `512K`, `64M`, `4G`, `1T` (powers of 1024; fractions allowed: `1.5G`).
+pub fn parse_size(s: &str) -> Option<u64> {
+    let s = s.trim();
+    let (num, mult) = match s.char_indices().last()? {
+        (i, 'k' | 'K') => (&s[..i], 1u64 << 10),
+        (i, 'm' | 'M') => (&s[..i], 1 << 20),
+        (i, 'g' | 'G') => (&s[..i], 1 << 30),
+        (i, 't' | 'T') => (&s[..i], 1 << 40),
+        _ => (s, 1),
+    };
+    let v: f64 = num.trim().parse().ok()?;
+    (v.is_finite() && v >= 0.0).then_some((v * mult as f64) as u64)
+}
+
+/// Refuses a bake of `file` whose estimate `need` is over `limit`: one line with both figures.
+pub fn check(file: &Path, what: &str, need: u64, limit: u64) -> Result<(), CliError> {
+    if need <= limit {
+        return Ok(());
+    }
+    Err(CliError::file(
+        file,
+        format!(
+            "{what} needs about {} of memory, over the limit of {} (--max-memory; the default is 3/4 of the available memory)",
+            human(need),
+            human(limit)
+        ),
+    ))
+}
+
+/// `1536 MiB`-style sizes for messages.
+pub fn human(bytes: u64) -> String {
+    if bytes >= 10 << 30 {
+        format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{} MiB", bytes.div_ceil(1 << 20))
+    }
+}
+
+/// Bytes a loaded mesh holds (its vectors, at their lengths).
+pub fn mesh_bytes(m: &Mesh) -> u64 {
+    let v = m.positions.len() as u64;
+    let per_vertex = 12
+        + m.normals.as_ref().map_or(0, |_| 12)
+        + m.uvs.as_ref().map_or(0, |_| 8)
+        + m.tangents.as_ref().map_or(0, |_| 16);
+    v * per_vertex + m.indices.len() as u64 * 12 + m.ranges.len() as u64 * 64
+}
+
+/// Bytes of one encoded output of `texels × bytes_per_texel` raw bytes: the raw buffer the
+/// encoder fills and the compressed file (at worst a little over the raw size).
+fn encoded(texels: u64, bytes_per_texel: u64) -> u64 {
+    2 * texels * bytes_per_texel + 4096
+}
+
+/// Peak memory of `kiln ao` baking a `width × height` map of `mesh` with `occluders`, written
+/// with `bits` per channel (32 for EXR).
+pub fn ao_map(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32, bits: u32) -> u64 {
+    let texels = width as u64 * height as u64;
+    let triangles = mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>();
+    let meshes = mesh_bytes(mesh) + occluders.iter().map(mesh_bytes).sum::<u64>();
+    // Per texel: the (index, value) tile results (8), the f32 map (4), baked and covered masks
+    // (2), the dilation seeds and their copy (8); then the encoded output.
+    let per_texel = 8 + 4 + 2 + 8;
+    PROCESS_BASE
+        + meshes
+        + triangles * BVH_BYTES_PER_TRIANGLE
+        + texels * per_texel
+        + rasterizer(mesh.indices.len() as u64, width, height, 1)
+        + encoded(texels, (bits as u64 / 8).max(1))
+}
+
+/// Peak memory of `kiln normal` (and of a normal map in `kiln bake`): `low` (with a cage of the
+/// same size when `cage`), `high`, a `width × height` map at `samples_per_texel`, with a height map
+/// when `height_map`, a miss mask, written with `bits` per channel.
+#[allow(clippy::too_many_arguments)]
+pub fn normal_map(
+    low: &Mesh,
+    high: &Mesh,
+    cage: bool,
+    width: u32,
+    height: u32,
+    samples_per_texel: u32,
+    height_map: bool,
+    bits: u32,
+) -> u64 {
+    let texels = width as u64 * height as u64;
+    let low_bytes = mesh_bytes(low) + low.positions.len() as u64 * 16; // + the copy with tangents
+    let meshes = low_bytes * if cage { 3 } else { 2 } + mesh_bytes(high);
+    // High face normals (12 B per triangle) and the BVH over the high mesh.
+    let high_tris = high.indices.len() as u64;
+    let bvh = high_tris * (12 + BVH_BYTES_PER_TRIANGLE);
+    // Per texel: the tile results (40: index, rgb, miss fraction, height, counts), the RGB map
+    // (12), the miss mask (4), the height map (4), coverage and its copies (3), dilation seeds
+    // and their copy (8).
+    let per_texel = 40 + 12 + 4 + if height_map { 4 + 1 } else { 0 } + 2 + 8;
+    let outputs = encoded(texels, 3 * (bits as u64 / 8).max(1))
+        + encoded(texels, 1)
+        + if height_map { encoded(texels, 4) } else { 0 };
+    PROCESS_BASE + meshes + bvh + texels * per_texel + rasterizer(low.indices.len() as u64, width, height, samples_per_texel) + outputs
+}
+
+/// The rasterizer of a `width × height` map over `triangles` low triangles: the prepared
+/// triangles (128 B each, with their bin entries), the tile bins, and the samples of one tile
+/// (`TILE² × spp`) per thread.
+fn rasterizer(triangles: u64, width: u32, height: u32, samples_per_texel: u32) -> u64 {
+    let tile = kiln_bake::raster::TILE as u64;
+    let threads = rayon::current_num_threads() as u64;
+    let per_tile = tile * tile * samples_per_texel.max(1) as u64 * SAMPLE_BYTES;
+    let tiles = (width as u64).div_ceil(tile) * (height as u64).div_ceil(tile);
+    triangles * 128 + tiles * 32 + threads * per_tile
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_with_binary_suffixes() {
+        assert_eq!(parse_size("4096"), Some(4096));
+        assert_eq!(parse_size("512K"), Some(512 << 10));
+        assert_eq!(parse_size("64m"), Some(64 << 20));
+        assert_eq!(parse_size("1.5G"), Some(3 << 29));
+        assert_eq!(parse_size("-1G"), None);
+        assert_eq!(parse_size("lots"), None);
+    }
+
+    #[test]
+    fn the_default_limit_is_a_fraction_of_the_machine() {
+        let l = default_limit();
+        assert!(l > 64 << 20, "{l}");
+        if let Ok(m) = std::fs::read_to_string("/proc/meminfo") {
+            let total: u64 = m
+                .lines()
+                .find_map(|l| l.strip_prefix("MemTotal:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+                .unwrap();
+            assert!(l <= (total << 10) / 4 * 3, "{l} over 3/4 of MemTotal");
+        }
+    }
+
+    #[test]
+    fn over_the_limit_is_refused_with_both_figures() {
+        let e = check(Path::new("a.glb"), "a 8192x8192 normal bake", 3 << 30, 512 << 20).unwrap_err();
+        let m = e.to_string();
+        assert!(m.starts_with("a.glb: a 8192x8192 normal bake needs about 3072 MiB"), "{m}");
+        assert!(m.contains("limit of 512 MiB"), "{m}");
+        assert!(check(Path::new("a.glb"), "x", 10, 10).is_ok());
+    }
+}
