@@ -59,9 +59,8 @@ pub fn default_limit() -> u64 {
         return FALLBACK_LIMIT;
     };
     let mut limit = available / 4 * 3;
-    if let Some(cgroup) = std::fs::read_to_string("/sys/fs/cgroup/memory.max")
-        .ok()
-        .and_then(|s| s.trim().parse::<u64>().ok())
+    if let Some(cgroup) =
+        std::fs::read_to_string("/sys/fs/cgroup/memory.max").ok().and_then(|s| s.trim().parse::<u64>().ok())
     {
         limit = limit.min(cgroup / 4 * 3);
     }
@@ -166,7 +165,12 @@ pub fn normal_map(
     let outputs = encoded(texels, 3 * (bits as u64 / 8).max(1))
         + encoded(texels, 1)
         + if height_map { encoded(texels, 4) } else { 0 };
-    PROCESS_BASE + meshes + bvh + texels * per_texel + rasterizer(low.indices.len() as u64, width, height, samples_per_texel) + outputs
+    PROCESS_BASE
+        + meshes
+        + bvh
+        + texels * per_texel
+        + rasterizer(low.indices.len() as u64, width, height, samples_per_texel)
+        + outputs
 }
 
 /// The rasterizer of a `width × height` map over `triangles` low triangles: the prepared

@@ -10,8 +10,8 @@ mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
-use support::*;
 use support::rss;
+use support::*;
 
 /// The estimate may exceed the measured peak by at most this factor.
 const K: f64 = 3.0;

@@ -180,7 +180,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
         None => None,
     };
-    let bits = if args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) { 32 } else { args.bits };
+    let bits =
+        if args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) { 32 } else { args.bits };
     let need = crate::memory::normal_map(
         &low,
         &high,
@@ -191,7 +192,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
         args.height.is_some(),
         bits,
     );
-    crate::memory::check(&args.low, &format!("a {r}x{r} normal bake", r = args.resolution), need, max_memory)?;
+    crate::memory::check(
+        &args.low,
+        &format!("a {r}x{r} normal bake", r = args.resolution),
+        need,
+        max_memory,
+    )?;
     let max_back = args.max_back.or(args.max_front);
     if args.cage.is_none() && args.max_front == Some(0.0) && max_back == Some(0.0) {
         return Err(CliError::Usage("--max-front/--max-back: the ray window is empty".into()));
