@@ -5,6 +5,8 @@
 use std::process::{Command, Output, Stdio};
 
 /// Runs `cmd` to completion and returns its output and its peak RSS in bytes.
+// The child is reaped by wait4 below, which clippy cannot see.
+#[allow(clippy::zombie_processes)]
 pub fn run_measured(cmd: &mut Command) -> (Output, u64) {
     use std::io::Read;
     use std::os::unix::process::ExitStatusExt;
