@@ -20,3 +20,36 @@ fn atlas_zero_area_soup_packs_instead_of_overflowing() {
         assert!(v.uv.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c)), "{:?}", v.uv);
     }
 }
+
+/// Found by the `obj` fuzz target: a relative texture-coordinate index reaching before the first
+/// `vt` (`f -3/-8 …` with three `vt`) wrapped to a huge index and overflowed inside tobj (a
+/// panic with overflow checks, a wrong UV without); index 0 made tobj drop a face's UVs in
+/// silence. Both are now errors that name the line, the element and the index.
+#[test]
+fn obj_face_indices_outside_the_file_are_errors_not_overflows() {
+    let path = std::path::Path::new("fuzzed.obj");
+    let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n";
+    for (face, needle) in [
+        (
+            "f -3/-8 -2/-2 -1/-1",
+            "line 7: face texture coordinate index -8 is out of range (3 defined above it)",
+        ),
+        ("f 1/0 2/2 3/3", "line 7: face texture coordinate index 0 is out of range (3 defined)"),
+        ("f 1 2 9223372036854775807", "line 7: face vertex index 9223372036854775807 is out of range"),
+        ("f 1 2 -4", "line 7: face vertex index -4 is out of range (3 defined above it)"),
+        ("f 1//1 2//1 3//1", "line 7: face normal index 1 is out of range (0 defined)"),
+    ] {
+        let text = format!("{head}{face}\n");
+        let err = kiln_bake::io::obj::parse_obj(path, text.as_bytes()).expect_err(face).to_string();
+        assert!(err.contains("fuzzed.obj") && err.contains(needle), "{face}: {err}");
+    }
+    // Forward references by positive index stay accepted (tobj resolves them at the end).
+    let forward = "f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    assert_eq!(
+        kiln_bake::io::obj::parse_obj(path, forward.as_bytes()).expect("forward refs").indices.len(),
+        1
+    );
+    let ok = format!("{head}f -3/-3 -2/-2 -1/-1\n");
+    let mesh = kiln_bake::io::obj::parse_obj(path, ok.as_bytes()).expect("relative indices");
+    assert_eq!(mesh.uvs.as_ref().map(|u| u.len()), Some(3));
+}

@@ -21,6 +21,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
             format!("not an OBJ mesh: the file is not text (invalid UTF-8 at byte {})", e.valid_up_to()),
         ));
     }
+    check_face_indices(path, bytes)?;
     let options =
         tobj::LoadOptions { single_index: true, triangulate: false, ignore_points: true, ignore_lines: true };
     let mut reader = std::io::BufReader::new(bytes);
@@ -100,6 +101,59 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
         return Err(Error::format(path, "contains no triangles (not an OBJ mesh, or only points/lines)"));
     }
     Ok(mesh)
+}
+
+/// Checks every `f` corner's `v/vt/vn` indices before tobj sees them: a positive index against
+/// the elements the whole file defines, a negative (relative) one against those defined above its
+/// line. tobj turns index 0 into "missing" (a face silently loses its UVs) and an index outside
+/// the file into an arithmetic overflow (a panic, or a wrapped index that reads the wrong
+/// element). Indices that are not integers are left to tobj's own parse error.
+fn check_face_indices(path: &Path, bytes: &[u8]) -> Result<()> {
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    // parse_obj has checked that the file is UTF-8, and so is each of its lines.
+    let lines = || bytes.split(|&b| b == b'\n').map(|l| std::str::from_utf8(l).unwrap_or_default());
+    let kind_of = |word: Option<&str>| match word {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut totals = [0i64; 3];
+    for line in lines() {
+        if let Some(k) = kind_of(line.split_whitespace().next()) {
+            totals[k] += 1;
+        }
+    }
+    let mut above = [0i64; 3];
+    for (number, line) in lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(k) = kind_of(first) {
+            above[k] += 1;
+        }
+        if first != Some("f") {
+            continue;
+        }
+        for word in words {
+            for (kind, field) in word.split('/').enumerate().take(3) {
+                let Ok(index) = field.parse::<i64>() else { continue };
+                let (resolved, defined) =
+                    if index < 0 { (above[kind] + index, above[kind]) } else { (index - 1, totals[kind]) };
+                if index == 0 || !(0..defined).contains(&resolved) {
+                    return Err(Error::format(
+                        path,
+                        format!(
+                            "line {}: face {} index {index} is out of range ({defined} defined{})",
+                            number + 1,
+                            KINDS[kind],
+                            if index < 0 { " above it" } else { "" }
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Triangulates a simple polygon (vertex indices into `positions`) into `out`.
