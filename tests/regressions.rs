@@ -53,3 +53,23 @@ fn obj_face_indices_outside_the_file_are_errors_not_overflows() {
     let mesh = kiln_bake::io::obj::parse_obj(path, ok.as_bytes()).expect("relative indices");
     assert_eq!(mesh.uvs.as_ref().map(|u| u.len()), Some(3));
 }
+
+/// Found by the `gltf` fuzz target: a buffer URI holding a newline made the "cannot read external
+/// buffer" error span lines (the CLI's contract is one line naming the file), and a megabyte URI
+/// would have been printed whole. File-borne text in errors is now escaped and cut.
+#[test]
+fn gltf_buffer_uri_with_a_newline_gives_a_one_line_error() {
+    let long = "x".repeat(10_000);
+    for uri in ["dat\\n\\na:buffer.bin", long.as_str(), "http://host/a\\u001b[31m.bin"] {
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "buffers": [{{"byteLength": 12, "uri": "{uri}"}}]}}"#
+        );
+        let path = std::path::Path::new("/nowhere/in.gltf");
+        let Err(err) = kiln_bake::io::mesh::load_mesh_bytes(path, json.as_bytes()) else {
+            panic!("{uri}: the buffer cannot be read")
+        };
+        let err = err.to_string();
+        assert!(!err.chars().any(char::is_control), "{err:?}");
+        assert!(err.starts_with("/nowhere/in.gltf: buffer 0:") && err.len() < 400, "{err}");
+    }
+}

@@ -28,15 +28,41 @@ pub enum Error {
 }
 
 impl Error {
-    /// A [`Error::Format`] for `path`.
+    /// A [`Error::Format`] for `path`. Control characters in the message (a name or URI read
+    /// from the file may hold a newline) are escaped, so the error stays one line.
     pub fn format(path: &Path, message: impl Into<String>) -> Error {
-        Error::Format { path: path.to_path_buf(), message: message.into() }
+        Error::Format { path: path.to_path_buf(), message: escape_controls(&message.into()) }
     }
 
     /// An [`Error::Io`] for `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Error {
         Error::Io { path: path.to_path_buf(), source }
     }
+}
+
+/// `text` from a file, for an error message: control characters escaped and cut to 120
+/// characters (a fuzzed URI can be megabytes long).
+pub(crate) fn quoted(text: &str) -> String {
+    const MAX: usize = 120;
+    let escaped = escape_controls(text);
+    if escaped.chars().count() > MAX {
+        format!("'{}…'", escaped.chars().take(MAX).collect::<String>())
+    } else {
+        format!("'{escaped}'")
+    }
+}
+
+/// `text` with every control character written as its Rust escape (`\n`, `\u{1b}`).
+fn escape_controls(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// Result with [`Error`].

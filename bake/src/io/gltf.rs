@@ -14,7 +14,7 @@
 //! and its validation rejects files that require KHR_mesh_quantization. No allocation is sized by a
 //! count from the file before that count has been checked against the bytes that back it.
 
-use crate::error::{Error, Result};
+use crate::error::{quoted, Error, Result};
 use crate::mesh::{Mesh, NamedRange};
 use base64::Engine;
 use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
@@ -139,14 +139,17 @@ fn load_buffers(path: &Path, root: &json::Root, bin: Option<&[u8]>) -> Result<Ve
                 if rel.contains("://") {
                     return Err(Error::format(
                         path,
-                        format!("buffer {i}: remote URI '{uri}' is not supported"),
+                        format!("buffer {i}: remote URI {} is not supported", quoted(uri)),
                     ));
                 }
                 let full = path.parent().unwrap_or(Path::new(".")).join(&rel);
                 std::fs::read(&full).map_err(|e| {
                     Error::format(
                         path,
-                        format!("buffer {i}: cannot read external buffer '{}': {e}", full.display()),
+                        format!(
+                            "buffer {i}: cannot read external buffer {}: {e}",
+                            quoted(&full.to_string_lossy())
+                        ),
                     )
                 })?
             }
