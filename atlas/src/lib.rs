@@ -21,6 +21,7 @@ pub mod islands;
 pub mod lscm;
 pub mod orient;
 pub mod pack;
+pub mod padding;
 pub mod param;
 pub mod preview;
 pub mod segment;

@@ -524,9 +524,9 @@ fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, CliError> {
         stretch_l2: Some(s.stretch.l2),
         stretch_linf: Some(s.stretch.linf),
         overlaps: Some(s.overlapping_pairs as u64),
-        // Not measured on the result (kiln-atlas has no padding measure yet): a
-        // `gates.atlas.min_padding` fails as "not measured" rather than trusting the setting.
-        min_padding: None,
+        // Measured on the packed UVs at the atlas resolution (conservative chart-id bitmap),
+        // not taken from the setting.
+        min_padding: Some(kiln_atlas::padding::measure(&atlas).min_texels),
         preview: Some(file),
     });
     Ok(mesh)

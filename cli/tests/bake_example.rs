@@ -87,6 +87,15 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
     let t = String::from_utf8_lossy(&o.stdout);
     let row = t.lines().find(|l| l.contains("atlas.min_utilization")).unwrap();
     assert!(row.contains(">= 0.9900") && row.ends_with("FAIL"), "{t}");
+    // The atlas padding is measured (4 texels asked for, at least 4 found).
+    assert!(report["atlas"]["min_padding"].as_f64().unwrap() >= 4.0, "{:#}", report["atlas"]);
+    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_padding=4"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_padding=40"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let t = String::from_utf8_lossy(&o.stdout);
+    let row = t.lines().find(|l| l.contains("atlas.min_padding")).unwrap();
+    assert!(row.contains(">= 40") && row.ends_with("FAIL") && !row.contains("not measured"), "{t}");
     let o = run_in(&dir, &["check", "--report", "a/crate/report.json", "--gate", "textures.min_psnr=99"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("textures.min_psnr"));

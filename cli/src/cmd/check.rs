@@ -68,7 +68,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
             }
             let report = read_report(&report_path)?;
             let shown = asset.file.display().to_string();
-            let hash = incremental::input_hash(&asset)?;
+            // Freshness against the config as written: `--gate` overrides change what is
+            // checked, not what was baked.
+            let hash = if args.gates.is_empty() {
+                incremental::input_hash(&asset)?
+            } else {
+                incremental::input_hash(&load_asset(&file, &[])?)?
+            };
             let fresh = incremental::is_up_to_date(&out_dir, &hash);
             let stale = GateResult {
                 asset: asset.config.name.clone(),
