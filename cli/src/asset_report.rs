@@ -33,12 +33,29 @@ pub struct AssetReport {
     pub maps: Vec<MapReport>,
     /// Processed textures.
     pub textures: Vec<TextureReport>,
+    /// Geometry problems of the input meshes: what the bakers skipped (zero-area triangles) or
+    /// baked through (open, non-manifold, inconsistently wound edges).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<InputGeometry>,
     /// Non-fatal problems, one line each.
     pub warnings: Vec<String>,
     /// The resolved `[gates]` of the config at bake time (what `kiln check --report` applies).
     pub gate_config: Option<Gates>,
     /// Gate results at bake time (`kiln check` re-evaluates them from the files).
     pub gates: Vec<GateResult>,
+}
+
+/// [`crate::geometry`] counts of each input mesh.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct InputGeometry {
+    /// The low mesh as read (before the atlas).
+    pub low: crate::geometry::GeometryReport,
+    /// The high mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub high: Option<crate::geometry::GeometryReport>,
+    /// The occluders, summed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub occluders: Option<crate::geometry::GeometryReport>,
 }
 
 /// Time of one stage.

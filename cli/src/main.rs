@@ -8,6 +8,7 @@ mod cmd;
 mod config;
 mod error;
 mod gates;
+mod geometry;
 mod html;
 mod incremental;
 mod memory;

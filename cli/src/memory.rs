@@ -98,7 +98,9 @@ pub fn check(file: &Path, what: &str, need: u64, limit: u64) -> Result<(), CliEr
 
 /// `1536 MiB`-style sizes for messages.
 pub fn human(bytes: u64) -> String {
-    if bytes >= 10 << 30 {
+    if bytes < 1 << 20 {
+        format!("{bytes} B")
+    } else if bytes >= 10 << 30 {
         format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
     } else {
         format!("{} MiB", bytes.div_ceil(1 << 20))
@@ -121,26 +123,47 @@ fn encoded(texels: u64, bytes_per_texel: u64) -> u64 {
     2 * texels * bytes_per_texel + 4096
 }
 
+/// The AO baker's own buffers for a `width × height` map of `mesh` with `occluders`: the BVH,
+/// per texel the (index, value) tile results (8 B), the f32 map (4), baked and covered masks (2)
+/// and the dilation seeds with their copy (8), and the rasterizer.
+fn ao_work(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32) -> u64 {
+    let texels = width as u64 * height as u64;
+    let triangles = mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>();
+    triangles * BVH_BYTES_PER_TRIANGLE
+        + texels * (8 + 4 + 2 + 8)
+        + rasterizer(mesh.indices.len() as u64, width, height, 1)
+}
+
+/// The normal baker's own buffers: the copy of the low mesh with tangents, the high face normals
+/// (12 B per triangle) and BVH, per texel the tile results (40 B: index, rgb, miss fraction,
+/// height, counts), the RGB map (12), the miss mask (4), the height map (4 + 1 for its coverage
+/// copy), coverage and its copy (2) and the dilation seeds with their copy (8), and the
+/// rasterizer's samples.
+fn normal_work(low: &Mesh, high: &Mesh, width: u32, height: u32, spp: u32, height_map: bool) -> u64 {
+    let texels = width as u64 * height as u64;
+    let low_copy = mesh_bytes(low) + low.positions.len() as u64 * 16;
+    let per_texel = 40 + 12 + 4 + if height_map { 4 + 1 } else { 0 } + 2 + 8;
+    low_copy
+        + high.indices.len() as u64 * (12 + BVH_BYTES_PER_TRIANGLE)
+        + texels * per_texel
+        + rasterizer(low.indices.len() as u64, width, height, spp)
+}
+
 /// Peak memory of `kiln ao` baking a `width × height` map of `mesh` with `occluders`, written
 /// with `bits` per channel (32 for EXR).
 pub fn ao_map(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32, bits: u32) -> u64 {
     let texels = width as u64 * height as u64;
-    let triangles = mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>();
     let meshes = mesh_bytes(mesh) + occluders.iter().map(mesh_bytes).sum::<u64>();
-    // Per texel: the (index, value) tile results (8), the f32 map (4), baked and covered masks
-    // (2), the dilation seeds and their copy (8); then the encoded output.
-    let per_texel = 8 + 4 + 2 + 8;
     PROCESS_BASE
         + meshes
-        + triangles * BVH_BYTES_PER_TRIANGLE
-        + texels * per_texel
-        + rasterizer(mesh.indices.len() as u64, width, height, 1)
+        + ao_work(mesh, occluders, width, height)
         + encoded(texels, (bits as u64 / 8).max(1))
 }
 
-/// Peak memory of `kiln normal` (and of a normal map in `kiln bake`): `low` (with a cage of the
-/// same size when `cage`), `high`, a `width × height` map at `samples_per_texel`, with a height map
-/// when `height_map`, a miss mask, written with `bits` per channel.
+/// Peak memory of `kiln normal`: `low` (with a cage of the same size when `cage`), `high`, a
+/// `width × height` map at `samples_per_texel`, with a height map when `height_map`, a miss mask,
+/// the normal map written with `bits` per channel (32 for EXR); all outputs are encoded before
+/// the first is written.
 #[allow(clippy::too_many_arguments)]
 pub fn normal_map(
     low: &Mesh,
@@ -153,24 +176,65 @@ pub fn normal_map(
     bits: u32,
 ) -> u64 {
     let texels = width as u64 * height as u64;
-    let low_bytes = mesh_bytes(low) + low.positions.len() as u64 * 16; // + the copy with tangents
-    let meshes = low_bytes * if cage { 3 } else { 2 } + mesh_bytes(high);
-    // High face normals (12 B per triangle) and the BVH over the high mesh.
-    let high_tris = high.indices.len() as u64;
-    let bvh = high_tris * (12 + BVH_BYTES_PER_TRIANGLE);
-    // Per texel: the tile results (40: index, rgb, miss fraction, height, counts), the RGB map
-    // (12), the miss mask (4), the height map (4), coverage and its copies (3), dilation seeds
-    // and their copy (8).
-    let per_texel = 40 + 12 + 4 + if height_map { 4 + 1 } else { 0 } + 2 + 8;
+    let meshes = mesh_bytes(low) * if cage { 2 } else { 1 } + mesh_bytes(high);
     let outputs = encoded(texels, 3 * (bits as u64 / 8).max(1))
         + encoded(texels, 1)
         + if height_map { encoded(texels, 4) } else { 0 };
-    PROCESS_BASE
-        + meshes
-        + bvh
-        + texels * per_texel
-        + rasterizer(low.indices.len() as u64, width, height, samples_per_texel)
-        + outputs
+    PROCESS_BASE + meshes + normal_work(low, high, width, height, samples_per_texel, height_map) + outputs
+}
+
+/// What `kiln bake` needs to estimate one asset: the meshes as read, and the size of each
+/// source texture (width, height).
+pub struct AssetInputs<'a> {
+    /// The low mesh.
+    pub low: &'a Mesh,
+    /// The high mesh, when the config names one.
+    pub high: Option<&'a Mesh>,
+    /// AO occluders.
+    pub occluders: &'a [Mesh],
+    /// Width and height of every `[[textures]]` source.
+    pub textures: Vec<(u32, u32)>,
+}
+
+/// Peak memory of `kiln bake` on one asset. The stages run one after the other, so the estimate
+/// is the process base, the meshes (the low mesh twice: as read and with its atlas), the largest
+/// stage's own buffers, and every output file, all of which are held until the asset is written.
+/// A map or texture being encoded holds its f32 image, the mip chain (4/3 of it), a decoded copy
+/// for the PSNR gate and the mip chain's scratch (16 B per texel and channel at 4 channels, as
+/// the sources are expanded); it keeps the compressed file (≤ 4/3 B per texel) and an 8-bit PNG
+/// preview (≤ 4 B per texel) with ×2 slack. The atlas stage is taken as 1 KiB per low triangle
+/// plus 8 B per atlas texel for its packing rasters.
+pub fn asset(config: &crate::config::resolved::AssetConfig, inputs: &AssetInputs) -> u64 {
+    let meshes = 2 * mesh_bytes(inputs.low)
+        + inputs.high.map_or(0, mesh_bytes)
+        + inputs.occluders.iter().map(mesh_bytes).sum::<u64>();
+    let encode_work = |texels: u64| texels * 4 * 16;
+    let kept = |texels: u64| 2 * texels * (2 + 4);
+    let mut stages = Vec::new();
+    let mut outputs = encoded(0, 0) + mesh_bytes(inputs.low);
+    if !config.atlas.use_existing_uvs {
+        let r = config.atlas.resolution as u64;
+        stages.push(inputs.low.indices.len() as u64 * 1024 + r * r * 8);
+    }
+    if let Some(ao) = &config.maps.ao {
+        let texels = ao.resolution as u64 * ao.resolution as u64;
+        stages.push(ao_work(inputs.low, inputs.occluders, ao.resolution, ao.resolution));
+        stages.push(encode_work(texels));
+        outputs += kept(texels);
+    }
+    if let (Some(n), Some(high)) = (&config.maps.normal, inputs.high) {
+        let texels = n.resolution as u64 * n.resolution as u64;
+        let height = config.maps.height.is_some();
+        stages.push(normal_work(inputs.low, high, n.resolution, n.resolution, n.samples_per_texel, height));
+        stages.push(encode_work(texels));
+        outputs += kept(texels) * if height { 2 } else { 1 };
+    }
+    for &(w, h) in &inputs.textures {
+        let texels = w as u64 * h as u64;
+        stages.push(encode_work(texels));
+        outputs += kept(texels);
+    }
+    PROCESS_BASE + meshes + stages.into_iter().max().unwrap_or(0) + outputs
 }
 
 /// The rasterizer of a `width × height` map over `triangles` low triangles: the prepared
@@ -182,6 +246,22 @@ fn rasterizer(triangles: u64, width: u32, height: u32, samples_per_texel: u32) -
     let per_tile = tile * tile * samples_per_texel.max(1) as u64 * SAMPLE_BYTES;
     let tiles = (width as u64).div_ceil(tile) * (height as u64).div_ceil(tile);
     triangles * 128 + tiles * 32 + threads * per_tile
+}
+
+/// Width and height of an image file without decoding it when it is a PNG (the IHDR chunk);
+/// other formats are decoded once.
+pub fn image_size(path: &Path) -> Result<(u32, u32), CliError> {
+    use std::io::Read;
+    let mut head = [0u8; 24];
+    let is_png = std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|_| head.starts_with(b"\x89PNG\r\n\x1a\n") && &head[12..16] == b"IHDR");
+    if is_png {
+        let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+        return Ok((be(&head[16..20]), be(&head[20..24])));
+    }
+    let info = kiln_bake::io::image::read_image_info(path)?;
+    Ok((info.width, info.height))
 }
 
 #[cfg(test)]

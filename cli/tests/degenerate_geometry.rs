@@ -1,7 +1,12 @@
 //! Degenerate geometry through the pipeline: a zero-area triangle soup, a non-manifold fan,
-//! duplicate faces and inconsistent winding. Each goes through `kiln info`, `kiln atlas` and
-//! `kiln bake`; every command succeeds, no output holds a NaN (UVs are finite and inside
-//! [0, 1]²), and the reports say what was skipped or repaired.
+//! duplicate faces and inconsistent winding. Each goes through `kiln info`, `kiln atlas`,
+//! `kiln ao`, `kiln normal` (as the low mesh and as the high mesh) and `kiln bake` (as both low
+//! and high of one asset, with AO, normal and height maps). Every command exits 0: none of these
+//! meshes is invalid input (all indices and values are in range), so kiln bakes what it can and
+//! says what it skipped: the zero-area soup gets no texels (every triangle skipped, the maps keep
+//! their background value), the others bake with their problem edges counted. No output holds a
+//! NaN: UVs are finite and inside [0, 1]², every EXR/PNG texel and every decoded KTX2 level-0
+//! texel is finite, and no report field is `null` (serde's NaN) where the clean cube's is not.
 
 mod support;
 use std::path::Path;
@@ -123,6 +128,180 @@ fn degenerate_meshes_go_through_info_and_atlas_with_repairs_reported() {
         assert!(count > 0, "{name}: the report must say what was repaired: {r}");
         assert_eq!(r["overlapping_triangle_pairs"], 0, "{name}: {r}");
     }
+}
+
+/// The clean cube: the reference for which report fields may be `null`.
+fn cube() -> String {
+    obj(&CUBE_V, &CUBE_F)
+}
+
+/// Dotted paths of every `null` in a JSON value (array indices left out).
+fn null_paths(v: &serde_json::Value, at: &str, out: &mut std::collections::BTreeSet<String>) {
+    match v {
+        serde_json::Value::Null => {
+            out.insert(at.to_string());
+        }
+        serde_json::Value::Object(m) => m.iter().for_each(|(k, v)| null_paths(v, &format!("{at}.{k}"), out)),
+        serde_json::Value::Array(a) => a.iter().for_each(|v| null_paths(v, &format!("{at}[]"), out)),
+        _ => {}
+    }
+}
+
+/// Asserts that `report` has no `null` the clean run's `clean` report lacks.
+fn assert_no_new_nulls(what: &str, report: &serde_json::Value, clean: &serde_json::Value) {
+    let (mut a, mut b) = (Default::default(), Default::default());
+    null_paths(report, "", &mut a);
+    null_paths(clean, "", &mut b);
+    // An exact encode (the zero-area soup's constant AO map) has an infinite PSNR, which serde
+    // writes as null too: not a NaN.
+    let new: Vec<&String> = a.difference(&b).filter(|p| !p.ends_with(".psnr_db")).collect();
+    assert!(new.is_empty(), "{what}: null (NaN?) fields {new:?} in {report}");
+}
+
+/// Every texel of an image file is finite.
+fn assert_finite_image(path: &Path) {
+    let (img, _) = kiln_bake::io::image::read_image(path, kiln_bake::ColorSpace::Linear)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let bad = img.data.iter().filter(|v| !v.is_finite()).count();
+    assert_eq!(bad, 0, "{}: {bad} non-finite values", path.display());
+}
+
+fn ok(dir: &Path, what: &str, args: &[&str]) {
+    let out = run_in(dir, args);
+    assert!(out.status.success(), "{what}: exit {:?}: {}", out.status.code(), text_of(&out));
+}
+
+/// The `repaired` key of [`meshes`] as named in the geometry reports of ao/normal/bake.
+fn geometry_key(repaired: &str) -> &str {
+    if repaired == "degenerate_faces" {
+        "degenerate_triangles"
+    } else {
+        repaired
+    }
+}
+
+#[test]
+fn degenerate_meshes_bake_through_ao_normal_and_bake_without_nan() {
+    let dir = scratch("degenerate-bake");
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    // The clean cube, with an atlas: the good partner of each degenerate mesh, and the reference
+    // reports.
+    let cube_obj = write(&dir, "cube.obj", &cube());
+    let cube_glb = dir.join("cube.glb");
+    ok(&dir, "cube atlas", &["atlas", &s(&cube_obj), "-o", &s(&cube_glb), "--resolution", "128"]);
+    let ao = |mesh: &Path, tag: &str| -> serde_json::Value {
+        let (map, report) = (dir.join(format!("{tag}.ao.exr")), dir.join(format!("{tag}.ao.json")));
+        let (mesh, map_s, report_s) = (s(mesh), s(&map), s(&report));
+        let args = ["ao", &mesh, "-o", &map_s, "--resolution", "64", "--samples", "8", "--report", &report_s];
+        ok(&dir, &format!("{tag}: ao"), &args);
+        assert_finite_image(&map);
+        json(&report)
+    };
+    let normal = |low: &Path, high: &Path, tag: &str| -> serde_json::Value {
+        let p = |ext: &str| dir.join(format!("{tag}.{ext}"));
+        let args = [
+            "normal".to_string(),
+            "--low".into(),
+            s(low),
+            "--high".into(),
+            s(high),
+            "-o".into(),
+            s(&p("normal.exr")),
+            "--height".into(),
+            s(&p("height.exr")),
+            "--miss-mask".into(),
+            s(&p("miss.png")),
+            "--resolution".into(),
+            "64".into(),
+            "--report".into(),
+            s(&p("normal.json")),
+        ];
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        ok(&dir, &format!("{tag}: normal"), &args);
+        for out in ["normal.exr", "height.exr", "miss.png"] {
+            assert_finite_image(&p(out));
+        }
+        json(&p("normal.json"))
+    };
+    let bake = |low: &str, tag: &str| -> (serde_json::Value, std::path::PathBuf) {
+        write(
+            &dir,
+            &format!("{tag}.bake.toml"),
+            &format!(
+                "schema = 1\nname = \"{tag}\"\n[inputs]\nlow = \"{low}\"\nhigh = \"{low}\"\n[atlas]\nresolution = 64\n\
+                 [maps.ao]\nsamples = 8\n[maps.normal]\n[maps.height]\n[output]\ncontainer = \"ktx2\"\n"
+            ),
+        );
+        let out = dir.join("baked");
+        ok(
+            &dir,
+            &format!("{tag}: bake"),
+            &["bake", &format!("{tag}.bake.toml"), "--force", "--out", &s(&out)],
+        );
+        let folder = out.join(tag);
+        for e in std::fs::read_dir(&folder).unwrap() {
+            let p = e.unwrap().path();
+            match p.extension().and_then(|e| e.to_str()) {
+                Some("png") => assert_finite_image(&p),
+                Some("ktx2") => {
+                    let png = p.with_extension("decoded.png");
+                    ok(&dir, &format!("{tag}: decode"), &["decode", &s(&p), "-o", &s(&png)]);
+                    assert_finite_image(&png);
+                    std::fs::remove_file(&png).unwrap();
+                }
+                _ => {}
+            }
+        }
+        let glb = folder.join(format!("{tag}.glb"));
+        let mesh = kiln_bake::io::mesh::read_mesh(&glb).unwrap();
+        assert!(mesh.uvs.iter().flatten().all(|uv| uv.is_finite()), "{tag}: NaN UV");
+        assert!(mesh.tangents.iter().flatten().all(|t| t.is_finite()), "{tag}: NaN tangent");
+        (json(&folder.join("report.json")), folder)
+    };
+    let clean_ao = ao(&cube_glb, "cube");
+    let clean_normal = normal(&cube_glb, &cube_obj, "cube");
+    let (clean_bake, _) = bake("cube.obj", "cube");
+
+    for (name, text, repaired) in meshes() {
+        let key = geometry_key(repaired);
+        let triangles = text.lines().filter(|l| l.starts_with("f ")).count();
+        let input = write(&dir, &format!("{name}.obj"), &text);
+        let glb = dir.join(format!("{name}.glb"));
+        ok(&dir, name, &["atlas", &s(&input), "-o", &s(&glb), "--resolution", "128"]);
+
+        let r = ao(&glb, name);
+        assert_no_new_nulls(&format!("{name}: ao report"), &r, &clean_ao);
+        assert!(r["geometry"][key].as_u64().unwrap() > 0, "{name}: ao report must count {key}: {r}");
+        if name == "zero_area_soup" {
+            assert_eq!(r["skipped_triangles"], triangles, "{name}: every triangle skipped: {r}");
+            assert_eq!(r["texels"], 0, "{r}");
+        }
+
+        let r = normal(&glb, &cube_obj, &format!("{name}-as-low"));
+        assert_no_new_nulls(&format!("{name} as low: normal report"), &r, &clean_normal);
+        assert!(r["low_geometry"][key].as_u64().unwrap() > 0, "{name}: normal report must count {key}: {r}");
+        if name == "zero_area_soup" {
+            assert_eq!(r["skipped_low_triangles"], triangles, "{r}");
+            assert_eq!(r["texels_baked"], 0, "{r}");
+        }
+        let r = normal(&cube_glb, &input, &format!("{name}-as-high"));
+        assert_no_new_nulls(&format!("{name} as high: normal report"), &r, &clean_normal);
+        assert!(r["high_geometry"][key].as_u64().unwrap() > 0, "{name}: normal report must count {key}: {r}");
+        if name == "zero_area_soup" {
+            assert_eq!(r["texels_missed"], r["texels_baked"], "nothing to hit: every texel misses: {r}");
+        }
+
+        let (r, _) = bake(&format!("{name}.obj"), name);
+        assert_no_new_nulls(&format!("{name}: bake report"), &r, &clean_bake);
+        for m in r["maps"].as_array().unwrap() {
+            assert_eq!(m["nan_texels"], 0, "{name}: {m}");
+        }
+        for g in ["low", "high"] {
+            let n = r["geometry"][g][key].as_u64();
+            assert!(n.is_some_and(|n| n > 0), "{name}: bake report must count {g} {key}: {}", r["geometry"]);
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn text_of(o: &std::process::Output) -> String {

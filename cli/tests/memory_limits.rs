@@ -1,4 +1,4 @@
-//! `--max-memory`: `kiln ao` and `kiln normal` estimate a bake's peak memory before baking and
+//! `--max-memory`: `kiln ao`, `kiln normal` and `kiln bake` (per asset) estimate a bake's peak memory before baking and
 //! refuse it when the estimate is over the limit (exit 2, one line giving both figures, nothing
 //! written); and the estimate is honest: on real bakes of a fully covered map it is at least the
 //! measured peak RSS (`wait4` `ru_maxrss`) and at most [`K`] times it.
@@ -82,6 +82,23 @@ fn ao_args(low: &Path, out: &Path, resolution: &str) -> Vec<String> {
     .to_vec()
 }
 
+/// A `kiln bake` asset of the pair: its own UVs, AO (1 sample), normal and height maps at
+/// `resolution`; returns the bake arguments (outputs under `out`).
+fn bake_args(dir: &Path, out: &Path, resolution: u32) -> Vec<String> {
+    let config = write(
+        dir,
+        "pair.bake.toml",
+        &format!(
+            "schema = 1\nname = \"pair\"\n[inputs]\nlow = \"low.obj\"\nhigh = \"high.obj\"\n\
+             [atlas]\nuse_existing_uvs = true\nresolution = {resolution}\n[maps.ao]\nsamples = 1\n\
+             [maps.normal]\n[maps.height]\n"
+        ),
+    );
+    ["bake", config.to_str().unwrap(), "--force", "--quiet", "--out", out.to_str().unwrap()]
+        .map(String::from)
+        .to_vec()
+}
+
 fn run(args: &[String], extra: &[&str]) -> Output {
     kiln().env("RAYON_NUM_THREADS", "2").args(args).args(extra).output().unwrap()
 }
@@ -113,6 +130,9 @@ fn bakes_over_max_memory_are_refused_up_front_with_exit_2_and_nothing_written() 
     let o = run(&ao_args(&low, &out_dir, "8192"), &["--max-memory", "64M"]);
     let need = assert_refused(&o, &low, 64, &out_dir);
     assert!(need > 1000, "an 8192² AO bake is estimated at {need} MiB");
+    let o = run(&bake_args(&dir, &out_dir, 8192), &["--max-memory", "64M"]);
+    let need = assert_refused(&o, &dir.join("pair.bake.toml"), 64, &out_dir);
+    assert!(need > 4000, "an 8192² asset with AO, normal and height maps is estimated at {need} MiB");
     assert!(start.elapsed().as_secs() < 20, "refusals must not bake first");
     // Within the limit, the same commands bake.
     let o = run(&normal_args(&low, &high, &out_dir, "32"), &["--max-memory", "1G"]);
@@ -122,9 +142,9 @@ fn bakes_over_max_memory_are_refused_up_front_with_exit_2_and_nothing_written() 
     assert!(String::from_utf8_lossy(&o.stderr).contains("--max-memory: cannot read 'lots'"));
 }
 
-/// The estimate as the binary computes it: the MiB figure of its refusal under a 1-byte limit.
+/// The estimate as the binary computes it: the MiB figure of its refusal under a 1 MiB limit.
 fn estimate_mib(args: &[String], file: &Path, out_dir: &Path) -> u64 {
-    let o = run(args, &["--max-memory", "1"]);
+    let o = run(args, &["--max-memory", "1M"]);
     assert_refused(&o, file, 1, out_dir)
 }
 
@@ -137,9 +157,11 @@ fn the_memory_estimate_bounds_the_measured_peak_rss() {
     let cases = [
         ("normal 512²", normal_args(&low, &high, &out_dir, "512")),
         ("ao 512²", ao_args(&low, &out_dir, "512")),
+        ("bake 256² (ao, normal, height)", bake_args(&dir, &out_dir, 256)),
     ];
     for (what, args) in cases {
-        let estimate = estimate_mib(&args, &low, &out_dir) as f64;
+        let file = if args[0] == "bake" { dir.join("pair.bake.toml") } else { low.clone() };
+        let estimate = estimate_mib(&args, &file, &out_dir) as f64;
         let (o, peak) = rss::run_measured(kiln().env("RAYON_NUM_THREADS", "2").args(&args));
         assert!(o.status.success(), "{what}: {}", text(&o));
         let measured = peak as f64 / (1u64 << 20) as f64;
@@ -149,9 +171,8 @@ fn the_memory_estimate_bounds_the_measured_peak_rss() {
             estimate <= K * measured,
             "{what}: estimate {estimate} MiB over {K}x the measured {measured:.1} MiB"
         );
-        for e in std::fs::read_dir(&out_dir).unwrap() {
-            std::fs::remove_file(e.unwrap().path()).unwrap();
-        }
+        std::fs::remove_dir_all(&out_dir).unwrap();
+        std::fs::create_dir_all(&out_dir).unwrap();
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

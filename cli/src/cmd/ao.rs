@@ -2,6 +2,7 @@
 //! `--per-vertex`, into the COLOR_0 of a glb).
 
 use crate::error::CliError;
+use crate::geometry::{self, GeometryReport};
 use crate::memory;
 use crate::progress;
 use crate::report::write_report;
@@ -75,7 +76,15 @@ struct Report {
     dilate_seconds: f64,
     mrays_per_second: f64,
     mean_ao: f64,
+    /// Triangles the rasterizer left out of the map (zero area in 3D or in UV, UVs out of range).
     skipped_triangles: usize,
+    /// Geometry problems of the baked mesh: zero-area triangles neither receive nor cast
+    /// occlusion; open, non-manifold and inconsistently wound edges bake as they are (rays are
+    /// two-sided).
+    geometry: GeometryReport,
+    /// The same counts summed over the occluders (absent without occluders).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    occluder_geometry: Option<GeometryReport>,
     total_seconds: f64,
 }
 
@@ -174,7 +183,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
             ..report_base(&args, triangles)
         }
     };
-    let report = Report { total_seconds: start.elapsed().as_secs_f64(), ..report };
+    let report = Report {
+        total_seconds: start.elapsed().as_secs_f64(),
+        geometry: geometry::survey(&mesh),
+        occluder_geometry: (!occluders.is_empty())
+            .then(|| geometry::total(occluders.iter().map(geometry::survey))),
+        ..report
+    };
     println!(
         "{}: AO {} -> {}: {} rays in {:.2} s ({:.1} Mrays/s), mean AO {:.3}",
         args.mesh.display(),
@@ -210,6 +225,8 @@ fn report_base(args: &Args, triangles: u64) -> Report {
         mrays_per_second: 0.0,
         mean_ao: 0.0,
         skipped_triangles: 0,
+        geometry: GeometryReport::default(),
+        occluder_geometry: None,
         total_seconds: 0.0,
     }
 }

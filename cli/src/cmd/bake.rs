@@ -11,9 +11,10 @@
 //! outputs untouched, and killing it while it writes leaves whole files and an old stamp, so the
 //! next run rebakes.
 
-use crate::asset_report::{AssetReport, HTML_FILE, REPORT_FILE};
+use crate::asset_report::{AssetReport, InputGeometry, HTML_FILE, REPORT_FILE};
 use crate::config::{find_assets, load_asset, Asset};
 use crate::error::CliError;
+use crate::geometry;
 use crate::incremental;
 use crate::pipeline::{self, Baked};
 use indicatif::{MultiProgress, ProgressDrawTarget};
@@ -44,6 +45,10 @@ pub struct Args {
     /// Write the run's summary as JSON.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Refuse assets whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
+    /// default: 3/4 of the machine's available memory (see `memory.rs`).
+    #[arg(long)]
+    pub max_memory: Option<String>,
 }
 
 /// What happened to one asset.
@@ -90,6 +95,7 @@ pub struct Summary {
 /// Runs `kiln bake`.
 pub fn run(args: Args) -> Result<(), CliError> {
     let start = Instant::now();
+    let max_memory = crate::memory::limit(args.max_memory.as_deref())?;
     let files = find_assets(&args.inputs)?;
     let assets = files.iter().map(|f| load_asset(f, &[])).collect::<Result<Vec<Asset>, _>>()?;
     let out_dirs: Vec<PathBuf> = assets.iter().map(|a| a.out_dir(args.out.as_deref())).collect();
@@ -123,7 +129,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         assets
             .par_iter()
             .zip(out_dirs.par_iter())
-            .map(|(asset, out_dir)| bake_one(asset, out_dir, args.force, &multi))
+            .map(|(asset, out_dir)| bake_one(asset, out_dir, args.force, max_memory, &multi))
             .collect()
     });
     let _ = multi.clear();
@@ -195,6 +201,7 @@ fn bake_one(
     asset: &Asset,
     out_dir: &Path,
     force: bool,
+    max_memory: u64,
     multi: &MultiProgress,
 ) -> Result<AssetSummary, CliError> {
     let hash = incremental::input_hash(asset)?;
@@ -214,9 +221,11 @@ fn bake_one(
     if !force && incremental::is_up_to_date(out_dir, &hash) {
         return Ok(summary);
     }
+    let geometry = preflight(asset, max_memory)?;
     let bar = multi.add(crate::progress::bar(pipeline::stage_count(asset), &asset.config.name, false));
     let start = Instant::now();
     let Baked { files, mut report, pictures } = pipeline::bake(asset, &bar)?;
+    report.geometry = Some(geometry);
     report.input_hash = hash.clone();
     report.bake_seconds = start.elapsed().as_secs_f64();
     report.gate_config = Some(asset.config.gates.clone());
@@ -243,6 +252,32 @@ fn bake_one(
     summary.seconds = report.bake_seconds;
     summary.gates_failed = report.gates.iter().filter(|g| !g.passed).count();
     Ok(summary)
+}
+
+/// Reads the asset's meshes once before baking: refuses the asset when its estimated peak memory
+/// ([`crate::memory::asset`]) is over `max_memory`, and returns the meshes' geometry counts for
+/// the report. (The pipeline reads them again; reading is small next to baking.)
+fn preflight(asset: &Asset, max_memory: u64) -> Result<InputGeometry, CliError> {
+    use kiln_bake::io::mesh::read_mesh;
+    let c = &asset.config;
+    let low = read_mesh(&asset.path(&c.inputs.low))?;
+    let high = c.inputs.high.as_ref().map(|p| read_mesh(&asset.path(p))).transpose()?;
+    let occluders =
+        c.inputs.occluders.iter().map(|p| read_mesh(&asset.path(p))).collect::<Result<Vec<_>, _>>()?;
+    let textures = c
+        .textures
+        .iter()
+        .map(|t| crate::memory::image_size(&asset.path(&t.file)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let inputs =
+        crate::memory::AssetInputs { low: &low, high: high.as_ref(), occluders: &occluders, textures };
+    let need = crate::memory::asset(c, &inputs);
+    crate::memory::check(&asset.file, &format!("asset `{}`", c.name), need, max_memory)?;
+    Ok(InputGeometry {
+        low: geometry::survey(&low),
+        high: high.as_ref().map(geometry::survey),
+        occluders: (!occluders.is_empty()).then(|| geometry::total(occluders.iter().map(geometry::survey))),
+    })
 }
 
 fn report_json(report: &AssetReport, path: &Path) -> Result<String, CliError> {

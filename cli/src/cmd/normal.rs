@@ -136,6 +136,12 @@ struct Report<'a> {
     height_map: Option<String>,
     miss_mask: Option<String>,
     bits: u32,
+    /// Geometry problems of the low mesh: zero-area triangles get no texels
+    /// (`skipped_low_triangles`); the tangent generator's repairs are in `tangents_generated`.
+    low_geometry: crate::geometry::GeometryReport,
+    /// Geometry problems of the high mesh: zero-area triangles are never hit; rays are
+    /// two-sided unless `--ignore-backfaces`, so flipped faces still give their normal.
+    high_geometry: crate::geometry::GeometryReport,
     #[serde(flatten)]
     stats: &'a NormalBakeStats,
 }
@@ -250,6 +256,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 height_map: show(&args.height),
                 miss_mask: show(&args.miss_mask),
                 bits: args.bits,
+                low_geometry: crate::geometry::survey(&low),
+                high_geometry: crate::geometry::survey(&high),
                 stats: s,
             },
         )?;
