@@ -155,7 +155,7 @@ fn non_utf8_paths_are_read_and_named() {
     std::fs::write(&bad, b"v 0 0 0\nf 1 2 3\n").unwrap();
     let report = out_dir.join("r.json");
     let out = kiln_limited(&["info".as_ref(), bad.as_os_str(), "--report".as_ref(), report.as_os_str()]);
-    assert_refused(&out, &bad, "out of bounds", &out_dir, "non-UTF-8 path");
+    assert_refused(&out, &bad, "is out of range", &out_dir, "non-UTF-8 path");
 }
 
 #[test]

@@ -159,7 +159,7 @@ pub fn mesh_cases() -> Vec<BadCase> {
         c(
             "index_out_of_range.obj",
             "OBJ face index past the vertex count",
-            "index out of bounds",
+            "is out of range",
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec(),
         ),
         c(
