@@ -126,7 +126,7 @@ fn bad_inputs_exit_2_with_one_line_naming_the_file() {
         ("huge_count.glb", glb(1_000_000_000), "do not fit"),
         ("not_a_mesh.obj", vec![0, 1, 2, 255, 254, 10, 7, 7], "not an OBJ"),
         ("notes.txt", b"hello\n".to_vec(), "not a mesh"),
-        ("index_out_of_range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec(), "index out of bounds"),
+        ("index_out_of_range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec(), "is out of range"),
         ("nan.obj", b"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(), "non-finite"),
         ("inf.obj", b"v inf 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(), "non-finite"),
         ("zero_triangles.obj", b"v 0 0 0\nv 1 0 0\n".to_vec(), "no triangles"),
