@@ -2,11 +2,15 @@
 //! `cargo run -p kiln-cli --example make_bad_fixtures`): every case through every subcommand
 //! that reads its kind of file exits 2 with exactly one line `kiln: <file>: <problem>`, leaves
 //! nothing in its output folder, and runs under a 1 GiB address-space limit (`ulimit -v`), so a
-//! header claiming 10^9 triangles or 10^12 texels cannot be allocated before it is validated.
+//! header claiming 10^9 triangles or 10^12 texels cannot be allocated before it is validated;
+//! each run's peak RSS is also measured (`wait4` `ru_maxrss`) and must stay under
+//! 16 MiB + 16 × the file's size.
 //! Also: non-UTF-8 paths and unwritable output folders.
 
 #[path = "support/bad_fixtures.rs"]
 mod bad_fixtures;
+#[path = "support/rss.rs"]
+mod rss;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -26,16 +30,27 @@ fn tmp_dir(tag: &str) -> PathBuf {
     dir
 }
 
-/// Runs kiln with `args` under the address-space limit.
-fn kiln_limited(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new("sh")
-        .arg("-c")
+/// Peak resident memory a refused run may reach: kiln's own base (~6 MiB measured for
+/// `kiln info` on a quad) with room to spare, plus [`RSS_PER_INPUT_BYTE`] per byte of the file.
+const RSS_BASE: u64 = 16 << 20;
+/// Bytes of peak RSS allowed per input byte (the file is read whole, then parsed).
+const RSS_PER_INPUT_BYTE: u64 = 16;
+
+/// The command that runs kiln with `args` under the address-space limit (the shell execs kiln,
+/// so the measured child is kiln itself).
+fn limited(args: &[&std::ffi::OsStr]) -> Command {
+    let mut c = Command::new("sh");
+    c.arg("-c")
         .arg(format!("ulimit -v {MEMORY_LIMIT_KIB} && exec \"$0\" \"$@\""))
         .arg(env!("CARGO_BIN_EXE_kiln"))
         .args(args)
-        .env("RAYON_NUM_THREADS", "2")
-        .output()
-        .unwrap()
+        .env("RAYON_NUM_THREADS", "2");
+    c
+}
+
+/// Runs kiln with `args` under the address-space limit.
+fn kiln_limited(args: &[&std::ffi::OsStr]) -> Output {
+    limited(args).output().unwrap()
 }
 
 /// Asserts the contract for one run: exit 2, one stderr line naming `file` and containing
@@ -74,6 +89,21 @@ fn mesh_commands() -> Vec<Vec<&'static str>> {
             "64",
             "--samples",
             "4",
+            "--report",
+            "{out}/r.json",
+        ],
+        vec![
+            "normal",
+            "--low",
+            "{in}",
+            "--high",
+            "{in}",
+            "-o",
+            "{out}/n.png",
+            "--height",
+            "{out}/h.exr",
+            "--resolution",
+            "64",
             "--report",
             "{out}/r.json",
         ],
@@ -120,13 +150,31 @@ fn every_bad_fixture_exits_2_with_one_line_and_no_output() {
     let dir = fixtures();
     let mesh = bad_fixtures::mesh_cases().into_iter().map(|c| (c, mesh_commands()));
     let texture = bad_fixtures::texture_cases().into_iter().map(|c| (c, texture_commands()));
+    let mut worst = (0u64, "", "");
     for (k, (case, commands)) in mesh.chain(texture).enumerate() {
         let input = dir.join(case.name);
         for (c, template) in commands.iter().enumerate() {
             let out_dir = tmp_dir(&format!("case{k}-cmd{c}"));
             let args = expand(template, &input, &out_dir);
             let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
-            let out = kiln_limited(&args);
+            // Measured, not only limited: the peak RSS (wait4) must stay within a bound set by the
+            // file's size, so a header claiming 10^9 triangles or 10^12 texels allocates nothing
+            // for them.
+            let (out, peak) = rss::run_measured(&mut limited(&args));
+            let size = std::fs::metadata(&input).unwrap().len();
+            let bound = RSS_BASE + RSS_PER_INPUT_BYTE * size;
+            assert!(
+                peak <= bound,
+                "{} via {}: peak RSS {} KiB over the bound {} KiB for a {size}-byte file",
+                case.name,
+                template[0],
+                peak >> 10,
+                bound >> 10
+            );
+            worst = worst.max((peak, case.name, template[0]));
+            if ["billion_triangles.glb", "huge.dds", "huge.ktx2"].contains(&case.name) {
+                println!("{} ({size} B) via {}: peak RSS {} KiB", case.name, template[0], peak >> 10);
+            }
             assert_refused(
                 &out,
                 &input,
@@ -137,6 +185,7 @@ fn every_bad_fixture_exits_2_with_one_line_and_no_output() {
             std::fs::remove_dir_all(&out_dir).unwrap();
         }
     }
+    println!("largest peak RSS of a refused run: {} KiB ({} via {})", worst.0 >> 10, worst.1, worst.2);
 }
 
 #[test]
