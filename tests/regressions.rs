@@ -73,3 +73,23 @@ fn gltf_buffer_uri_with_a_newline_gives_a_one_line_error() {
         assert!(err.starts_with("/nowhere/in.gltf: buffer 0:") && err.len() < 400, "{err}");
     }
 }
+
+/// Found by the `ktx2` fuzz target: a level index entry whose byteOffset + byteLength overflows
+/// u64 was refused by a checked add, and the error message then computed the same sum unchecked
+/// (a panic with overflow checks).
+#[test]
+fn ktx2_level_range_overflowing_u64_is_a_truncation_error() {
+    let bytes = include_bytes!("../fuzz/corpus/ktx2/regression-level-offset-overflow");
+    let err = kiln_bake::io::ktx2::parse_ktx2(std::path::Path::new("f.ktx2"), bytes).expect_err("refused");
+    assert!(err.to_string().starts_with("f.ktx2: "), "{err}");
+}
+
+/// Found by the `dds` fuzz target: an unsupported FourCC is quoted in the error, and its bytes
+/// may be a newline. Control characters in messages are escaped now (see `Error::format`).
+#[test]
+fn dds_fourcc_with_control_bytes_gives_a_one_line_error() {
+    let bytes = include_bytes!("../fuzz/corpus/dds/regression-newline-in-fourcc");
+    let err = kiln_bake::io::dds::parse_dds(std::path::Path::new("f.dds"), bytes).expect_err("refused");
+    let msg = err.to_string();
+    assert!(msg.starts_with("f.dds: ") && !msg.chars().any(char::is_control), "{msg:?}");
+}

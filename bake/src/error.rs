@@ -52,8 +52,9 @@ pub(crate) fn quoted(text: &str) -> String {
     }
 }
 
-/// `text` with every control character written as its Rust escape (`\n`, `\u{1b}`).
-fn escape_controls(text: &str) -> String {
+/// `text` with every control character written as its Rust escape (`\n`, `\u{1b}`), so a
+/// message holding text read from a file stays on one line.
+pub fn escape_controls(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         if c.is_control() {

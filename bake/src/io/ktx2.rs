@@ -261,8 +261,7 @@ pub fn parse_ktx2(path: &Path, b: &[u8]) -> Result<Texture> {
         }
         if off.checked_add(len).is_none_or(|end| end > b.len() as u64) {
             return Err(err(format!(
-                "truncated: level {i} needs bytes {off}..{}, file has {}",
-                off + len,
+                "truncated: level {i} needs {len} bytes from offset {off}, file has {}",
                 b.len()
             )));
         }

@@ -72,7 +72,8 @@ fn walk_value(value: &Spanned<DeValue<'_>>, pos: usize, path: &mut String) -> bo
 /// Formats a toml error about `file` (whose content is `text`) as
 /// `file:line:col: key: message` followed by the source line and a caret.
 pub fn describe(file: &Path, text: &str, err: &toml::de::Error) -> String {
-    let message = err.message().trim().to_string();
+    // toml quotes the offending value in its message, and a TOML string may hold a newline.
+    let message = kiln_bake::error::escape_controls(err.message().trim());
     let Some(span) = err.span() else {
         return format!("{}: {message}", file.display());
     };
