@@ -2,7 +2,9 @@
 //! byte-identical output on 1 and 2 threads, and the bad-input contract (exit 2, one line naming
 //! the file, no partial output).
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn kiln(args: &[&str], threads: &str) -> Output {
@@ -10,13 +12,7 @@ fn kiln(args: &[&str], threads: &str) -> Output {
 }
 
 fn spot() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/blender/ao/spot.glb");
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
+    support::shared_path("reference/blender/ao/spot.glb")
 }
 
 fn tmp_dir(tag: &str) -> PathBuf {

@@ -2,6 +2,8 @@
 //! contract (`kiln: <file>: <problem>`, exit 2, no partial output). Fixture-based cases skip with a
 //! message when `../shared` is absent; metric checks skip without the Python venv.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -14,13 +16,7 @@ fn workspace() -> PathBuf {
 }
 
 fn fixture(name: &str) -> Option<PathBuf> {
-    let p = workspace().join("../shared/fixtures/meshes").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipped: {} is absent", p.display());
-        None
-    }
+    support::shared_path(&format!("fixtures/meshes/{name}"))
 }
 
 fn python() -> Option<PathBuf> {

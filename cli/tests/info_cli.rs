@@ -1,6 +1,8 @@
 //! `kiln info` on real meshes and images, and the bad-input contract: exit 2 and one line
 //! `kiln: <file>: <problem>`, never a panic.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -9,13 +11,7 @@ fn kiln() -> Command {
 }
 
 fn shared() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipping: ../shared is absent");
-        None
-    }
+    support::shared_path("")
 }
 
 fn tmp_dir() -> PathBuf {

@@ -1,10 +1,12 @@
 //! `kiln mips` end to end: folder and texture outputs, reports, byte-identical outputs on one
 //! and two threads, and the bad-input contract (exit 2, `kiln: <file>: <problem>`, no output).
 
+mod support;
+
 use kiln_bake::image::ColorSpace;
 use kiln_bake::io::image::read_image;
 use kiln_bake::texture::{Texture, TextureFormat};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 fn kiln() -> Command {
@@ -12,13 +14,7 @@ fn kiln() -> Command {
 }
 
 fn fixture(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/images").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
+    support::shared_path(&format!("fixtures/images/{name}"))
 }
 
 fn tmp_dir(name: &str) -> PathBuf {

@@ -1,4 +1,4 @@
-//! Helpers shared by the `kiln bake` / `kiln check` end-to-end tests.
+//! Helpers shared by the CLI's end-to-end tests.
 #![allow(dead_code)]
 
 pub mod example_asset;
@@ -27,6 +27,18 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join(".git"), "").unwrap();
     dir
+}
+
+/// `<workspace>/../shared/<rel>` (the shared, read-only fixtures and references), or `None`
+/// after printing why the calling test skips, when it is absent (`rel = ""`: the folder itself).
+pub fn shared_path(rel: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared").join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("skipping: {} is absent", p.display());
+        None
+    }
 }
 
 /// The repository's `fixtures/` folder.
