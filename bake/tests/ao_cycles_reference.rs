@@ -2,6 +2,8 @@
 //! same mesh, 512², AO distance 0.6 (spot) / 1.0 (monkey), 256 samples; compared with Cycles'
 //! 4096-sample bake over Cycles' raster mask. Skips when `../shared` is absent.
 
+mod support;
+
 use kiln_bake::ao::{bake_ao_map, AoSettings};
 use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
@@ -9,13 +11,8 @@ use kiln_bake::ColorSpace;
 use std::path::PathBuf;
 
 fn reference_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/blender");
-    if dir.join("ao/spot_ao_4096spp.png").exists() {
-        Some(dir)
-    } else {
-        eprintln!("skipping: {} is absent", dir.display());
-        None
-    }
+    support::shared_path("reference/blender/ao/spot_ao_4096spp.png")?;
+    support::shared_path("reference/blender")
 }
 
 /// RMSE and mean signed difference (kiln − Cycles) over Cycles' raster mask.

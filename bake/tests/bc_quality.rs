@@ -2,19 +2,15 @@
 //! issue: 1×1, 3×5, 4097×1, constant images, alpha all 0 / all 255, NaN input, and
 //! byte-identical output on 1 and 2 threads.
 
+mod support;
+
 use kiln_bake::bc::{self, EncodeOptions, Quality};
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::texture::TextureFormat;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn fixtures() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/images");
-    if dir.exists() {
-        Some(dir)
-    } else {
-        eprintln!("skipping: {} is absent", dir.display());
-        None
-    }
+    support::shared_path("fixtures/images")
 }
 
 /// PSNR (dB) over the channels `chans` of RGBA8 buffers; infinity when equal.

@@ -1,5 +1,7 @@
 //! Image IO: PNG 8/16-bit in every channel layout, EXR float, JPEG read, declared colour spaces.
 
+mod support;
+
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::{encode_exr, encode_png, read_image, read_image_bytes, write_image, BitDepth};
 use std::path::Path;
@@ -64,11 +66,7 @@ fn write_image_is_atomic_and_refuses_unknown_extensions() {
 
 #[test]
 fn fixture_images_and_jpeg() {
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/images");
-    if !shared.is_dir() {
-        eprintln!("skipping: ../shared is absent");
-        return;
-    }
+    let Some(shared) = support::shared_path("fixtures/images") else { return };
     let (horse, info) = read_image(&shared.join("horse.png"), ColorSpace::Srgb).unwrap();
     assert_eq!((info.width, info.height, info.channels), (400, 328, 4));
     // Re-encode as JPEG with the image crate and read it back through kiln.

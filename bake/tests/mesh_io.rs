@@ -1,19 +1,15 @@
 //! Mesh IO: round trips, the glTF feature matrix (data URIs, external buffers, index types,
 //! strips/fans, quantized attributes, sparse accessors, node transforms) and the shared references.
 
+mod support;
+
 use glam::{Vec2, Vec3, Vec4};
 use kiln_bake::io::mesh::{load_mesh, load_mesh_bytes, write_mesh, MeshExtras};
 use kiln_bake::mesh::Mesh;
 use std::path::{Path, PathBuf};
 
 fn shared() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipping: ../shared is absent");
-        None
-    }
+    support::shared_path("")
 }
 
 fn tmp(name: &str) -> PathBuf {

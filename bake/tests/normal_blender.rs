@@ -6,6 +6,8 @@
 //! frame) over Blender's hit mask; (2) the verifier's error of kiln's map and of Blender's map,
 //! side by side; (3) on bumpyplane, the error against the analytic height-field normal.
 
+mod support;
+
 use glam::Vec3;
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::read_image;
@@ -50,13 +52,9 @@ const CASES: &[Case] = &[
 ];
 
 fn reference_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/blender");
-    if dir.join("pairs").is_dir() && dir.join("normal").is_dir() {
-        Some(dir)
-    } else {
-        println!("skipping: Blender references not found at {}", dir.display());
-        None
-    }
+    support::shared_path("reference/blender/pairs")?;
+    support::shared_path("reference/blender/normal")?;
+    support::shared_path("reference/blender")
 }
 
 /// Rounds every value to 16 bits, as the PNG writer does.
