@@ -2,6 +2,7 @@
 //! flattened into both, whose flags are the field names of [`kiln_bake::mip::MipOptions`]
 //! (`--wrap-u` ↔ `wrap_u`), so the CLI and the TOML configs speak the same words.
 
+use crate::config::schema::MipsLayer;
 use crate::error::CliError;
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::read_image;
@@ -46,35 +47,21 @@ pub struct MipArgs {
 }
 
 impl MipArgs {
-    /// `base` with every flag that was given applied over it.
+    /// `base` with every flag that was given applied over it (the override rule of
+    /// [`MipsLayer::apply`], so flags and `[mips]` keys combine the same way).
     pub fn apply(&self, base: &MipOptions) -> MipOptions {
-        let mut o = base.clone();
-        if let Some(f) = self.filter {
-            o.filter = f;
-        }
-        if let Some(w) = self.wrap {
-            o.wrap = w;
-            // An explicit --wrap beats per-axis values inherited from the base.
-            o.wrap_u = None;
-            o.wrap_v = None;
-        }
-        if self.wrap_u.is_some() {
-            o.wrap_u = self.wrap_u;
-        }
-        if self.wrap_v.is_some() {
-            o.wrap_v = self.wrap_v;
-        }
-        if self.alpha_coverage.is_some() {
-            o.alpha_coverage = self.alpha_coverage;
-        }
+        let flags = MipsLayer {
+            filter: self.filter,
+            wrap: self.wrap,
+            wrap_u: self.wrap_u,
+            wrap_v: self.wrap_v,
+            alpha_coverage: self.alpha_coverage,
+            normal_length: self.normal_length.then_some(true),
+            alpha: self.alpha,
+            levels: self.levels,
+        };
+        let mut o = flags.apply(base);
         o.normal_map |= self.normal_map;
-        o.normal_length |= self.normal_length;
-        if let Some(a) = self.alpha {
-            o.alpha = a;
-        }
-        if self.levels.is_some() {
-            o.levels = self.levels;
-        }
         o
     }
 

@@ -298,23 +298,8 @@ pub fn role_format(role: Role) -> Format {
 /// Mip options: the texture's or map's own `mips` table over the global `[mips]` over the
 /// library defaults, with `normal_map` from the role.
 fn mips_of(global: Option<&schema::MipsLayer>, own: Option<&schema::MipsLayer>, normal: bool) -> MipOptions {
-    let mut o = MipOptions { normal_map: normal, ..MipOptions::default() };
-    for layer in [global, own].into_iter().flatten() {
-        if let Some(f) = layer.filter {
-            o.filter = f;
-        }
-        if let Some(w) = layer.wrap {
-            o.wrap = w;
-            o.wrap_u = None;
-            o.wrap_v = None;
-        }
-        o.wrap_u = layer.wrap_u.or(o.wrap_u);
-        o.wrap_v = layer.wrap_v.or(o.wrap_v);
-        o.alpha_coverage = layer.alpha_coverage.or(o.alpha_coverage);
-        o.normal_length = layer.normal_length.unwrap_or(o.normal_length);
-        o.alpha = layer.alpha.unwrap_or(o.alpha);
-        o.levels = layer.levels.or(o.levels);
-    }
+    let base = MipOptions { normal_map: normal, ..MipOptions::default() };
+    let mut o = [global, own].into_iter().flatten().fold(base, |o, layer| layer.apply(&o));
     if !normal {
         o.normal_length = false;
     }

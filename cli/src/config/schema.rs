@@ -9,7 +9,7 @@
 //! Names follow the CLI: a TOML key is the flag of the matching subcommand with `-` → `_`
 //! (`--max-distance` ↔ `max_distance`, `--samples-per-texel` ↔ `samples_per_texel`).
 
-pub use kiln_bake::mip::{AlphaMode, MipFilter, WrapMode};
+pub use kiln_bake::mip::{AlphaMode, MipFilter, MipOptions, WrapMode};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
 
@@ -206,6 +206,30 @@ pub struct MipsLayer {
     /// At most this many levels, level 0 included (1: no mips; default: down to 1×1).
     #[serde(deserialize_with = "levels", default)]
     pub levels: Option<u32>,
+}
+
+impl MipsLayer {
+    /// `base` with every key this table sets applied over it — the one override rule shared by
+    /// `[mips]` tables layered over each other and by the `kiln mips` / `kiln compress --mips`
+    /// flags over a config: an explicit `wrap` also clears the per-axis values it inherits.
+    pub fn apply(&self, base: &MipOptions) -> MipOptions {
+        let mut o = base.clone();
+        if let Some(f) = self.filter {
+            o.filter = f;
+        }
+        if let Some(w) = self.wrap {
+            o.wrap = w;
+            o.wrap_u = None;
+            o.wrap_v = None;
+        }
+        o.wrap_u = self.wrap_u.or(o.wrap_u);
+        o.wrap_v = self.wrap_v.or(o.wrap_v);
+        o.alpha_coverage = self.alpha_coverage.or(o.alpha_coverage);
+        o.normal_length = self.normal_length.unwrap_or(o.normal_length);
+        o.alpha = self.alpha.unwrap_or(o.alpha);
+        o.levels = self.levels.or(o.levels);
+        o
+    }
 }
 
 /// `[output]`.
