@@ -3,7 +3,8 @@
 //! height map and a miss mask from the same rays.
 //!
 //! Per texel sample (texel centres, or N×N supersamples, from [`crate::raster`]):
-//! 1. **Ray.** P = the low surface point, d = its unit interpolated normal. Without a cage the
+//! 1. **Ray.** P = the low surface point, d = its unit interpolated normal (or, with
+//!    [`RayNormals::Averaged`], the interpolated averaged vertex normal). Without a cage the
 //!    ray starts at `O = P + front·d` and runs along `-d` for `front + back` (the ray window);
 //!    with a cage (same triangles as the low mesh) it starts at the cage point C with the same
 //!    triangle and barycentrics and runs toward P, for `|C - P| + back`.
@@ -71,6 +72,22 @@ pub enum HitSelection {
     NearestToSurface,
 }
 
+/// Which low-poly normal the bake rays follow (the map is always expressed in the low mesh's own
+/// shading frame).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RayNormals {
+    /// The interpolated shading normal: split normals at hard edges give each face its own ray
+    /// directions, which leaves gaps (misses) outside convex hard edges.
+    #[default]
+    Interpolated,
+    /// The angle-weighted normal averaged over every corner at the same position
+    /// ([`crate::normals::smooth_normals`]), interpolated: rays stay continuous across hard
+    /// edges, as with Blender's smooth faces with sharp edges, xNormal's and Substance's
+    /// "average normals" option, or a cage made by pushing vertices along averaged normals.
+    Averaged,
+}
+
 /// Everything that shapes a normal bake.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NormalBakeOptions {
@@ -96,6 +113,8 @@ pub struct NormalBakeOptions {
     pub ignore_backfaces: bool,
     /// Hit selection rule.
     pub hit_selection: HitSelection,
+    /// Which low normal the rays follow (no effect with a cage).
+    pub ray_normals: RayNormals,
     /// Colour (encoded RGB in [0, 1]) for texels all of whose samples missed; `None` keeps the
     /// low normal.
     pub miss_color: Option<[f32; 3]>,
@@ -117,6 +136,7 @@ impl Default for NormalBakeOptions {
             match_by_name: false,
             ignore_backfaces: false,
             hit_selection: HitSelection::FirstFromCage,
+            ray_normals: RayNormals::Interpolated,
             miss_color: None,
             dilate: 16,
         }
@@ -261,6 +281,8 @@ struct Tracer<'a> {
     groups: Vec<HighGroup>,
     /// Group of each low triangle (`u32::MAX`: none).
     low_group: Option<Vec<u32>>,
+    /// Averaged vertex normals of the low mesh, when the rays follow them.
+    ray_normals: Option<Vec<Vec3>>,
     front: f32,
     back: f32,
     opts: &'a NormalBakeOptions,
@@ -290,21 +312,18 @@ impl Tracer<'_> {
     fn high_normal(&self, tri: u32, bary: [f32; 3]) -> Vec3 {
         let face = self.high_face_normals[tri as usize];
         match &self.high.normals {
-            Some(n) => {
-                let idx = self.high.indices[tri as usize];
-                let v = n[idx[0] as usize] * bary[0]
-                    + n[idx[1] as usize] * bary[1]
-                    + n[idx[2] as usize] * bary[2];
-                v.try_normalize().unwrap_or(face)
-            }
+            Some(n) => crate::normals::interpolate(n, self.high, tri, Vec3::from_array(bary)).unwrap_or(face),
             None => face,
         }
     }
 
     fn trace(&self, s: &TexelSample) -> SampleResult {
         let p = s.position;
-        let d = s.normal;
         let bary = Vec3::from_array(s.barycentrics);
+        let d = match &self.ray_normals {
+            Some(n) => crate::normals::interpolate(n, self.low, s.triangle, bary).unwrap_or(s.normal),
+            None => s.normal,
+        };
         let group = match &self.low_group {
             Some(g) => match g[s.triangle as usize] {
                 u32::MAX => None,
@@ -347,7 +366,7 @@ impl Tracer<'_> {
                 }
             }
         });
-        let low_value = if self.opts.object_space { d } else { Vec3::Z };
+        let low_value = if self.opts.object_space { s.normal } else { Vec3::Z };
         let Some((hit, point, outward)) = found else {
             return SampleResult { value: low_value, hit: false, degenerate: false, height: 0.0 };
         };
@@ -505,7 +524,10 @@ pub fn bake_normal_map(
     let t2 = Instant::now();
     let raster = Rasterizer::new(low, opts.width, opts.height, n)?;
     stats.skipped_low_triangles = raster.skipped_triangles();
-    let tracer = Tracer { low, cage, high, high_face_normals, groups, low_group, front, back, opts };
+    let ray_normals = (opts.ray_normals == RayNormals::Averaged && cage.is_none())
+        .then(|| crate::normals::smooth_normals(low));
+    let tracer =
+        Tracer { low, cage, high, high_face_normals, groups, low_group, ray_normals, front, back, opts };
     let width = opts.width as usize;
     let per_tile: Vec<Vec<TexelOut>> = (0..raster.tile_count())
         .into_par_iter()

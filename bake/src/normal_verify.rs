@@ -25,6 +25,7 @@ pub mod closest;
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::mesh::Mesh;
+use crate::normal::RayNormals;
 use crate::raster::Rasterizer;
 use crate::tangent::TangentFrame;
 use closest::ClosestPointTree;
@@ -44,11 +45,20 @@ pub struct VerifyOptions {
     pub object_space: bool,
     /// Verify only texels with `x % stride == 0 && y % stride == 0` (1 = every texel).
     pub stride: u32,
+    /// Which low normal the search follows (the baker's option of the same name).
+    pub ray_normals: RayNormals,
 }
 
 impl Default for VerifyOptions {
     fn default() -> Self {
-        VerifyOptions { front: 0.0, back: 0.0, y_down: false, object_space: false, stride: 1 }
+        VerifyOptions {
+            front: 0.0,
+            back: 0.0,
+            y_down: false,
+            object_space: false,
+            stride: 1,
+            ray_normals: RayNormals::Interpolated,
+        }
     }
 }
 
@@ -102,6 +112,10 @@ pub struct DecodedTexel {
     pub position: Vec3,
     /// Unit interpolated low-poly normal there.
     pub low_normal: Vec3,
+    /// Low-poly triangle of the texel centre.
+    pub triangle: u32,
+    /// Barycentrics of the texel centre in that triangle.
+    pub barycentrics: Vec3,
     /// The world-space normal the map encodes (`None` for a degenerate tangent frame).
     pub normal: Option<Vec3>,
 }
@@ -162,7 +176,15 @@ pub fn decode_map(
                             frame.decode(v)
                         }
                     };
-                    DecodedTexel { x: s.x, y: s.y, position: s.position, low_normal: s.normal, normal }
+                    DecodedTexel {
+                        x: s.x,
+                        y: s.y,
+                        position: s.position,
+                        low_normal: s.normal,
+                        triangle: s.triangle,
+                        barycentrics: Vec3::from_array(s.barycentrics),
+                        normal,
+                    }
                 })
                 .collect()
         })
@@ -234,11 +256,18 @@ pub fn verify_normal_map(
     let keep =
         |x: u32, y: u32| x % stride == 0 && y % stride == 0 && mask.is_none_or(|m| m.texel(x, y)[0] > 0.5);
     let texels = decode_map(low, map, opts.y_down, opts.object_space, keep)?;
+    let averaged = (opts.ray_normals == RayNormals::Averaged).then(|| crate::normals::smooth_normals(low));
     let results: Vec<Option<Option<f32>>> = texels
         .par_iter()
         .map(|t| {
             let n = t.normal?;
-            let reference = high.normal_along(t.position, t.low_normal, opts.front, opts.back);
+            let dir = match &averaged {
+                Some(a) => {
+                    crate::normals::interpolate(a, low, t.triangle, t.barycentrics).unwrap_or(t.low_normal)
+                }
+                None => t.low_normal,
+            };
+            let reference = high.normal_along(t.position, dir, opts.front, opts.back);
             Some(reference.map(|r| n.dot(r).clamp(-1.0, 1.0).acos().to_degrees()))
         })
         .collect();

@@ -29,3 +29,13 @@ pub fn smooth_normals(mesh: &Mesh) -> Vec<Vec3> {
     }
     (0..mesh.positions.len()).map(|i| acc[rep[i] as usize].normalize_or(Vec3::Z)).collect()
 }
+
+/// The unit barycentric interpolation of per-vertex `normals` over triangle `tri` of `mesh`
+/// (`None` where the interpolated vector vanishes, e.g. across a fold).
+pub fn interpolate(normals: &[Vec3], mesh: &Mesh, tri: u32, bary: Vec3) -> Option<Vec3> {
+    let idx = mesh.indices[tri as usize];
+    (normals[idx[0] as usize] * bary.x
+        + normals[idx[1] as usize] * bary.y
+        + normals[idx[2] as usize] * bary.z)
+        .try_normalize()
+}

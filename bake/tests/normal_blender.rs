@@ -13,7 +13,7 @@ use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
 use kiln_bake::mesh::Mesh;
-use kiln_bake::normal::{bake_normal_map, NormalBakeOptions};
+use kiln_bake::normal::{bake_normal_map, NormalBakeOptions, RayNormals};
 use kiln_bake::normal_verify::{decode_map, verify_normal_map, AngleStats, HighReference, VerifyOptions};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -24,6 +24,8 @@ struct Case {
     high: &'static str,
     extrusion: f32,
     max_ray_distance: f32,
+    /// Blender casts along averaged vertex normals on smooth faces with sharp edges.
+    ray_normals: RayNormals,
 }
 
 const CASES: &[Case] = &[
@@ -33,14 +35,23 @@ const CASES: &[Case] = &[
         high: "bumpyplane_high",
         extrusion: 0.1,
         max_ray_distance: 0.2,
+        ray_normals: RayNormals::Interpolated,
     },
-    Case { name: "monkey", low: "monkey_low", high: "monkey_high", extrusion: 0.05, max_ray_distance: 0.15 },
+    Case {
+        name: "monkey",
+        low: "monkey_low",
+        high: "monkey_high",
+        extrusion: 0.05,
+        max_ray_distance: 0.15,
+        ray_normals: RayNormals::Interpolated,
+    },
     Case {
         name: "roundbox_smooth",
         low: "roundbox_low_smooth",
         high: "roundbox_high",
         extrusion: 0.05,
         max_ray_distance: 0.5,
+        ray_normals: RayNormals::Interpolated,
     },
     Case {
         name: "roundbox_hard",
@@ -48,6 +59,17 @@ const CASES: &[Case] = &[
         high: "roundbox_high",
         extrusion: 0.05,
         max_ray_distance: 0.5,
+        ray_normals: RayNormals::Interpolated,
+    },
+    // The same glb as roundbox_hard (split normals at every edge), but Blender's faces are
+    // smooth with sharp edges, so its rays follow the averaged vertex normals.
+    Case {
+        name: "roundbox_hardedges",
+        low: "roundbox_low_hardedges",
+        high: "roundbox_high",
+        extrusion: 0.05,
+        max_ray_distance: 0.5,
+        ray_normals: RayNormals::Averaged,
     },
 ];
 
@@ -90,6 +112,7 @@ fn bake(l: &Loaded, case: &Case) -> kiln_bake::normal::NormalBake {
         height: 512,
         max_front: Some(case.extrusion),
         max_back: Some(case.max_ray_distance - case.extrusion),
+        ray_normals: case.ray_normals,
         ..Default::default()
     };
     bake_normal_map(&l.low, &l.high, None, &opts).unwrap()
@@ -132,6 +155,7 @@ fn normal_bakes_agree_with_blender_and_are_at_least_as_accurate() {
             front: case.extrusion,
             back: case.max_ray_distance - case.extrusion,
             stride: 2,
+            ray_normals: case.ray_normals,
             ..Default::default()
         };
         let vk = verify_normal_map(&l.low, &high, &kiln, Some(&l.hit_mask), &vopts).unwrap();

@@ -7,7 +7,7 @@ use clap::builder::TypedValueParser as _;
 use kiln_bake::image::Image;
 use kiln_bake::io::image::{encode_exr, encode_png, BitDepth};
 use kiln_bake::io::mesh::read_mesh;
-use kiln_bake::normal::{bake_normal_map, HitSelection, NormalBakeOptions, NormalBakeStats};
+use kiln_bake::normal::{bake_normal_map, HitSelection, NormalBakeOptions, NormalBakeStats, RayNormals};
 use std::path::{Path, PathBuf};
 
 /// Which hit a ray keeps (`--hit`).
@@ -17,6 +17,16 @@ pub enum HitArg {
     FirstFromCage,
     /// The hit nearest to the low surface, looking both ways.
     Nearest,
+}
+
+/// Which low normal the rays follow (`--ray-normals`).
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum RayNormalsArg {
+    /// The interpolated shading normal (split at hard edges).
+    Interpolated,
+    /// The normal averaged over every corner at a position: continuous rays across hard edges,
+    /// as xNormal's and Substance's "average normals" and Blender's smooth faces with sharp edges.
+    Averaged,
 }
 
 /// Arguments of `kiln normal`.
@@ -77,6 +87,9 @@ pub struct Args {
     /// Which hit a ray keeps.
     #[arg(long, value_enum, default_value = "first-from-cage")]
     pub hit: HitArg,
+    /// Which low normal the rays follow (ignored with --cage).
+    #[arg(long, value_enum, default_value = "interpolated")]
+    pub ray_normals: RayNormalsArg,
     /// Colour of texels where every sample missed, as `r,g,b` (0-255) or `#rrggbb`; default:
     /// keep the low normal.
     #[arg(long)]
@@ -222,6 +235,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         hit_selection: match args.hit {
             HitArg::FirstFromCage => HitSelection::FirstFromCage,
             HitArg::Nearest => HitSelection::NearestToSurface,
+        },
+        ray_normals: match args.ray_normals {
+            RayNormalsArg::Interpolated => RayNormals::Interpolated,
+            RayNormalsArg::Averaged => RayNormals::Averaged,
         },
         miss_color,
         dilate: args.dilate,
