@@ -223,6 +223,35 @@ pub fn measure_layout(triangles: &[([[f32; 2]; 3], u32)], resolution: u32) -> Pa
     measure_bitmap(&ids, resolution as usize, shared)
 }
 
+/// Measures the padding of an existing UV layout (glTF-convention UVs per vertex) on a
+/// `resolution²` grid, its charts being the islands of triangles connected through shared
+/// vertices (a mesh file splits vertices along UV seams, so these are its UV islands).
+pub fn measure_uvs(uvs: &[[f32; 2]], indices: &[[u32; 3]], resolution: u32) -> Padding {
+    // Union-find over vertices, with path halving.
+    let mut parent: Vec<u32> = (0..uvs.len() as u32).collect();
+    fn root(parent: &mut [u32], mut v: u32) -> u32 {
+        while parent[v as usize] != v {
+            parent[v as usize] = parent[parent[v as usize] as usize];
+            v = parent[v as usize];
+        }
+        v
+    }
+    let valid = |t: &[u32; 3]| t.iter().all(|&v| (v as usize) < uvs.len());
+    for t in indices.iter().filter(|t| valid(t)) {
+        let a = root(&mut parent, t[0]);
+        for &v in &t[1..] {
+            let b = root(&mut parent, v);
+            parent[b as usize] = a;
+        }
+    }
+    let layout: Vec<([[f32; 2]; 3], u32)> = indices
+        .iter()
+        .filter(|t| valid(t))
+        .map(|t| (t.map(|v| uvs[v as usize]), root(&mut parent, t[0])))
+        .collect();
+    measure_layout(&layout, resolution)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,6 +305,26 @@ mod tests {
         let sliver = ([[30.0 / 64.0, 3.0 / 64.0], [30.0 / 64.0, 9.0 / 64.0], [30.0 / 64.0, 5.0 / 64.0]], 2);
         layout.push(sliver);
         assert_eq!(measure_layout(&layout, 64), p);
+    }
+
+    #[test]
+    fn islands_of_existing_uvs_are_the_charts() {
+        // Two quads sharing no vertex, 5 free texels apart, and a third quad sharing an edge
+        // with the first (same island, so no gap of 0 between "charts").
+        let r = 64.0;
+        let q =
+            |x0: f32, x1: f32| [[x0 / r, 4.5 / r], [x1 / r, 4.5 / r], [x1 / r, 9.5 / r], [x0 / r, 9.5 / r]];
+        let mut uvs = Vec::new();
+        uvs.extend(q(4.5, 9.5));
+        uvs.extend(q(15.5, 20.5));
+        uvs.extend([[9.5 / r, 4.5 / r], [12.0 / r, 4.5 / r], [12.0 / r, 9.5 / r], [9.5 / r, 9.5 / r]]);
+        let quad = |b: u32| [[b, b + 1, b + 2], [b, b + 2, b + 3]];
+        let mut indices: Vec<[u32; 3]> = [quad(0), quad(4)].concat();
+        // The third quad uses vertices 1 and 2 of the first for its left edge.
+        indices.extend([[1, 9, 10], [1, 10, 2]]);
+        let p = measure_uvs(&uvs, &indices, 64);
+        assert_eq!(p.between_charts, Some(3.0), "texels 12..=14 lie between x = 12 and x = 15.5");
+        assert_eq!(p.to_border, Some(4.0));
     }
 
     #[test]

@@ -203,10 +203,14 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
                 ),
             ));
         }
+        let uvs: Vec<[f32; 2]> = low.uvs.iter().flatten().map(|v| v.to_array()).collect();
+        let measured = kiln_atlas::padding::measure_uvs(&uvs, &low.indices, c.atlas.resolution);
         run.baked.report.atlas = Some(AtlasReport {
             generated: false,
             resolution: c.atlas.resolution,
             padding: c.atlas.padding,
+            // The existing layout's UV islands at `atlas.resolution`.
+            min_padding: Some(measured.min_texels),
             ..AtlasReport::default()
         });
     } else {

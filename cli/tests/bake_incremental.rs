@@ -37,6 +37,12 @@ fn second_run_skips_and_touching_one_input_rebakes_only_that_asset() {
     for f in ["one.glb", "report.json", "report.html", ".kiln-stamp.json"] {
         assert!(dir.join("one/out/one").join(f).is_file(), "{f}");
     }
+    // The padding of the kept UVs is measured on their islands (one face per grid cell of the
+    // OBJ's hand-made layout, far apart).
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("one/out/one/report.json")).unwrap()).unwrap();
+    let padding = report["atlas"]["min_padding"].as_f64().expect("measured on the existing UVs");
+    assert!(padding >= 8.0, "{padding}");
     let before = snapshot(&dir.join("two/out"));
 
     let o = run_in(&dir, &["bake", "."]);
