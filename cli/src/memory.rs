@@ -160,6 +160,20 @@ pub fn ao_map(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32, bits: u3
         + encoded(texels, (bits as u64 / 8).max(1))
 }
 
+/// Peak memory of `kiln ao --per-vertex`: the meshes, the BVH, per vertex the smooth normals
+/// (12 B), the AO values (4) and their colours (16), and the written glb (the mesh and its
+/// colours, ×2 for the encoder's buffers).
+pub fn ao_vertices(mesh: &Mesh, occluders: &[Mesh]) -> u64 {
+    let meshes = mesh_bytes(mesh) + occluders.iter().map(mesh_bytes).sum::<u64>();
+    let triangles = mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>();
+    let vertices = mesh.positions.len() as u64;
+    PROCESS_BASE
+        + meshes
+        + triangles * BVH_BYTES_PER_TRIANGLE
+        + vertices * (12 + 4 + 16)
+        + 2 * (mesh_bytes(mesh) + vertices * 16)
+}
+
 /// Peak memory of `kiln normal`: `low` (with a cage of the same size when `cage`), `high`, a
 /// `width × height` map at `samples_per_texel`, with a height map when `height_map`, a miss mask,
 /// the normal map written with `bits` per channel (32 for EXR); all outputs are encoded before

@@ -170,19 +170,50 @@ fn cases() -> Vec<Case> {
         Case {
             name: "bake",
             setup: |d| {
-                copy_fixture("crate/crate_low.obj", d);
-                copy_fixture("crate/wood_albedo.png", d);
-                std::fs::write(
-                    d.join("crate.bake.toml"),
-                    "schema = 1\n[inputs]\nlow = \"crate_low.obj\"\n[atlas]\nuse_existing_uvs = true\n\
-                     [[textures]]\nfile = \"wood_albedo.png\"\nrole = \"albedo\"\n",
-                )
-                .unwrap();
+                write_crate_config(d);
                 s(&["bake", "{in}/crate.bake.toml", "--force", "--out", "{out}"])
+            },
+        },
+        Case {
+            name: "config",
+            setup: |d| {
+                write_crate_config(d);
+                s(&["config", "{in}/crate.bake.toml"])
+            },
+        },
+        Case {
+            name: "check",
+            setup: |d| {
+                write_crate_config(d);
+                let out = kiln()
+                    .args(["bake", d.join("crate.bake.toml").to_str().unwrap(), "--quiet", "--out"])
+                    .arg(d.join("baked"))
+                    .output()
+                    .unwrap();
+                assert!(out.status.success(), "{}", text(&out));
+                s(&["check", "{in}/crate.bake.toml", "--out", "{in}/baked", "--json"])
             },
         },
     ]
 }
+
+/// The crate asset with its own UVs, AO, normal and height maps at 64² and the albedo texture.
+fn write_crate_config(d: &Path) {
+    for f in ["crate/crate_low.obj", "crate/crate_high.glb", "crate/wood_albedo.png"] {
+        copy_fixture(f, d);
+    }
+    std::fs::write(
+        d.join("crate.bake.toml"),
+        "schema = 1\n[inputs]\nlow = \"crate_low.obj\"\nhigh = \"crate_high.glb\"\n\
+         [atlas]\nuse_existing_uvs = true\n[maps]\nresolution = 64\n[maps.ao]\nsamples = 8\n\
+         [maps.normal]\nsamples_per_texel = 4\n[maps.height]\n\
+         [[textures]]\nfile = \"wood_albedo.png\"\nrole = \"albedo\"\n",
+    )
+    .unwrap();
+}
+
+/// Cases that only print (their stdout is compared).
+const PRINT_ONLY: [&str; 2] = ["config", "check"];
 
 /// Removes every object key ending in `seconds` (wall-clock time) from a JSON value.
 fn strip_times(v: &mut serde_json::Value) {
@@ -281,7 +312,7 @@ fn every_subcommand_is_byte_identical_across_thread_counts_and_runs() {
                     (n, c)
                 })
                 .collect();
-            assert!(!files.is_empty(), "{}: wrote nothing", case.name);
+            assert!(!files.is_empty() || PRINT_ONLY.contains(&case.name), "{}: wrote nothing", case.name);
             runs.push((threads, out.stdout, files));
         }
         let (_, stdout0, files0) = &runs[0];

@@ -158,9 +158,21 @@ fn the_memory_estimate_bounds_the_measured_peak_rss() {
         ("normal 512²", normal_args(&low, &high, &out_dir, "512")),
         ("ao 512²", ao_args(&low, &out_dir, "512")),
         ("bake 256² (ao, normal, height)", bake_args(&dir, &out_dir, 256)),
+        (
+            "ao per vertex, 45k triangles",
+            ["ao", high.to_str().unwrap(), "-o", out_dir.join("v.glb").to_str().unwrap(), "--per-vertex"]
+                .into_iter()
+                .chain(["--samples", "1", "--quiet"])
+                .map(String::from)
+                .collect(),
+        ),
     ];
     for (what, args) in cases {
-        let file = if args[0] == "bake" { dir.join("pair.bake.toml") } else { low.clone() };
+        let file = match args[0].as_str() {
+            "bake" => dir.join("pair.bake.toml"),
+            "ao" => PathBuf::from(&args[1]),
+            _ => low.clone(),
+        };
         let estimate = estimate_mib(&args, &file, &out_dir) as f64;
         let (o, peak) = rss::run_measured(kiln().env("RAYON_NUM_THREADS", "2").args(&args));
         assert!(o.status.success(), "{what}: {}", text(&o));

@@ -122,6 +122,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let settings = AoSettings { samples: args.samples, max_distance: args.max_distance, dilate: args.dilate };
 
     let report = if args.per_vertex {
+        let need = memory::ao_vertices(&mesh, &occluders);
+        memory::check(&args.mesh, "a per-vertex AO bake", need, max_memory)?;
         let bar = progress::bar(mesh.positions.len() as u64, "ao", args.quiet);
         let ao = bake_ao_vertices(&mesh, &occluder_refs, &settings, &|n| bar.inc(n))?;
         bar.finish_and_clear();
