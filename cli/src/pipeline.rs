@@ -185,13 +185,28 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
     };
     let mut run = Run { asset, bar, baked: Baked { files: Vec::new(), report, pictures: Vec::new() } };
 
-    let (mut low, high, occluders) = run.stage("load", |r| {
+    let (mut low, high, cage, occluders) = run.stage("load", |r| {
         let low = r.load(&c.inputs.low, "low mesh")?;
         let high = c.inputs.high.as_ref().map(|p| r.load(p, "high mesh")).transpose()?;
+        let cage = c.inputs.cage.as_ref().map(|p| r.load(p, "cage")).transpose()?;
         let occluders =
             c.inputs.occluders.iter().map(|p| r.load(p, "occluder")).collect::<Result<Vec<_>, _>>()?;
-        Ok((low, high, occluders))
+        Ok((low, high, cage, occluders))
     })?;
+    if let Some(cage) = &cage {
+        // The atlas keeps the faces and their corner order, so the cage matches the low mesh
+        // triangle for triangle before and after it.
+        if cage.indices.len() != low.indices.len() {
+            return Err(CliError::file(
+                &asset.file,
+                format!(
+                    "`inputs.cage` has {} triangles but `inputs.low` has {}: a cage is the low mesh pushed outward",
+                    cage.indices.len(),
+                    low.indices.len()
+                ),
+            ));
+        }
+    }
 
     if c.atlas.use_existing_uvs {
         if low.uvs.is_none() {
@@ -268,7 +283,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
                 "missing `inputs.high` (the high-poly mesh the normal and height maps come from)",
             ));
         };
-        run.stage("normal", |r| normal_and_height(r, &low, high))?;
+        run.stage("normal", |r| normal_and_height(r, &low, high, cage.as_ref()))?;
     }
 
     for t in &c.textures {
@@ -321,6 +336,11 @@ fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal
             o.samples_per_texel = n.samples_per_texel;
             o.match_by_name = n.match_by_name;
             o.ignore_backfaces = n.ignore_backfaces;
+            o.hit_selection = match n.hit {
+                crate::config::schema::Hit::FirstFromCage => kiln_bake::normal::HitSelection::FirstFromCage,
+                crate::config::schema::Hit::Nearest => kiln_bake::normal::HitSelection::NearestToSurface,
+            };
+            o.ray_normals = n.ray_normals;
             o.dilate = n.dilate;
         }
         (None, Some(h)) => {
@@ -337,10 +357,10 @@ fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal
 /// tangents, generated in the mesh stage, are the ones written with the mesh), giving the
 /// normal map (BC5 by default, renormalised chart-aware mips) and/or the height map (BC4 by
 /// default, stored as `0.5 + 0.5 * h / window`).
-fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh) -> Result<(), CliError> {
+fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) -> Result<(), CliError> {
     let c = &r.asset.config;
     let opts = normal_options(c);
-    let baked = kiln_bake::normal::bake_normal_map(low, high, None, &opts).map_err(|e| {
+    let baked = kiln_bake::normal::bake_normal_map(low, high, cage, &opts).map_err(|e| {
         let key = if c.maps.normal.is_some() { "maps.normal" } else { "maps.height" };
         CliError::Usage(format!("{}: {key}: {e}", r.asset.file.display()))
     })?;

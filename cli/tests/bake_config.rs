@@ -51,6 +51,77 @@ fn normal_map_without_high_poly_exits_2_naming_the_file_and_field() {
 }
 
 #[test]
+fn cage_and_ray_keys_reach_the_normal_baker() {
+    let dir = scratch("cage");
+    let crate_dir = fixtures().join("crate");
+    let low = kiln_bake::io::mesh::read_mesh(&crate_dir.join("crate_low.obj")).unwrap();
+    let extras = kiln_bake::io::mesh::MeshExtras::default();
+    let save = |name: &str, m: &kiln_bake::mesh::Mesh| {
+        kiln_bake::io::mesh::write_mesh(&dir.join(name), m, &extras).unwrap();
+    };
+    // The crate is convex and centred: scaled up 4 % it encloses the sculpt, a valid cage.
+    let mut cage = low.clone();
+    cage.positions.iter_mut().for_each(|p| *p *= 1.04);
+    save("cage.obj", &cage);
+    let mut wrong = low.clone();
+    wrong.indices.pop();
+    wrong.ranges.clear();
+    save("wrong.obj", &wrong);
+    // Flat shaded (hard edges everywhere): averaged ray normals then differ from the shading ones.
+    let mut flat =
+        kiln_bake::mesh::Mesh { uvs: Some(Vec::new()), normals: Some(Vec::new()), ..Default::default() };
+    for t in &low.indices {
+        let p = t.map(|v| low.positions[v as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        let base = flat.positions.len() as u32;
+        for &v in t {
+            flat.positions.push(low.positions[v as usize]);
+            flat.uvs.as_mut().unwrap().push(low.uvs.as_ref().unwrap()[v as usize]);
+            flat.normals.as_mut().unwrap().push(n);
+        }
+        flat.indices.push([base, base + 1, base + 2]);
+    }
+    save("flat.obj", &flat);
+    let config = |low: &str, extra: &str, maps: &str| {
+        format!(
+            "schema = 1\n[inputs]\nlow = {low:?}\nhigh = {:?}\n{extra}\n[atlas]\nresolution = 128\n[maps.normal]\n{maps}\n",
+            crate_dir.join("crate_high.glb")
+        )
+    };
+    let crate_low = crate_dir.join("crate_low.obj").display().to_string();
+    write(&dir, "plain.bake.toml", &config(&crate_low, "", ""));
+    write(&dir, "caged.bake.toml", &config(&crate_low, "cage = \"cage.obj\"", ""));
+    write(&dir, "flat.bake.toml", &config("flat.obj", "", ""));
+    write(&dir, "averaged.bake.toml", &config("flat.obj", "", "ray_normals = \"averaged\""));
+    write(&dir, "nearest.bake.toml", &config(&crate_low, "", "hit = \"nearest\""));
+    write(&dir, "wrong.bake.toml", &config(&crate_low, "cage = \"wrong.obj\"", ""));
+    let o = run_in(&dir, &["bake", "wrong.bake.toml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("wrong.bake.toml: `inputs.cage` has 43 triangles but `inputs.low` has 44"),
+        "{}",
+        text(&o)
+    );
+    let o = run_in(&dir, &["config", "nearest.bake.toml", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["maps"]["normal"]["hit"], "nearest");
+    assert_eq!(v["maps"]["normal"]["ray_normals"], "interpolated");
+    let mut maps = Vec::new();
+    for name in ["plain", "caged", "flat", "averaged"] {
+        let o = run_in(&dir, &["bake", &format!("{name}.bake.toml")]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let out = dir.join("out").join(name);
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        let miss = report["maps"][0]["miss_percent"].as_f64().unwrap();
+        assert!(miss <= 1.0, "{name}: {miss}% missed");
+        maps.push(std::fs::read(out.join(format!("{name}_normal.png"))).unwrap());
+    }
+    assert!(maps[0] != maps[1], "the cage changes where the rays start");
+    assert!(maps[2] != maps[3], "ray_normals changes the ray directions on a flat-shaded mesh");
+}
+
+#[test]
 fn folder_defaults_are_overridden_and_paths_rebased() {
     let dir = scratch("layers");
     write(

@@ -60,6 +60,7 @@ impl Asset {
         let c = &self.config;
         let mut files = vec![self.path(&c.inputs.low)];
         files.extend(c.inputs.high.iter().map(|p| self.path(p)));
+        files.extend(c.inputs.cage.iter().map(|p| self.path(p)));
         files.extend(c.inputs.occluders.iter().map(|p| self.path(p)));
         files.extend(c.textures.iter().map(|t| self.path(&t.file)));
         files
@@ -244,6 +245,7 @@ fn rebase(mut layer: Layer, up: &Path) -> Layer {
     if let Some(inputs) = layer.inputs.as_mut() {
         inputs.low.as_mut().map(fix);
         inputs.high.as_mut().map(fix);
+        inputs.cage.as_mut().map(fix);
         inputs.occluders.iter_mut().flatten().for_each(fix);
     }
     if let Some(output) = layer.output.as_mut() {
@@ -356,6 +358,8 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
         samples_per_texel: l.samples_per_texel.unwrap_or(1),
         match_by_name: l.match_by_name.unwrap_or(false),
         ignore_backfaces: l.ignore_backfaces.unwrap_or(false),
+        hit: l.hit.unwrap_or(schema::Hit::FirstFromCage),
+        ray_normals: l.ray_normals.unwrap_or_default(),
         dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
         encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc5, true),
     });
@@ -434,7 +438,12 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
     Ok(AssetConfig {
         schema: SCHEMA_VERSION,
         name,
-        inputs: resolved::Inputs { low, high: inputs.high, occluders: inputs.occluders.unwrap_or_default() },
+        inputs: resolved::Inputs {
+            low,
+            high: inputs.high,
+            occluders: inputs.occluders.unwrap_or_default(),
+            cage: inputs.cage,
+        },
         atlas,
         maps: Maps { ao, normal, height },
         textures,

@@ -2,7 +2,7 @@
 //! the asset's own `*.bake.toml` folder (or absolute). This is what `kiln config` prints, what
 //! the content hash covers and what `kiln bake` runs.
 
-use super::schema::{Container, Format, MeshFormat, Quality, Role};
+use super::schema::{Container, Format, Hit, MeshFormat, Quality, RayNormals, Role};
 use kiln_bake::mip::MipOptions;
 use kiln_bake::ColorSpace;
 use serde::{Deserialize, Serialize};
@@ -39,6 +39,9 @@ pub struct Inputs {
     pub high: Option<PathBuf>,
     /// Extra AO occluders.
     pub occluders: Vec<PathBuf>,
+    /// Cage for the normal/height rays.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub cage: Option<PathBuf>,
 }
 
 /// `[atlas]`.
@@ -107,6 +110,10 @@ pub struct NormalMap {
     pub match_by_name: bool,
     /// Ignore back faces of the high mesh.
     pub ignore_backfaces: bool,
+    /// Hit selection rule.
+    pub hit: Hit,
+    /// Which low normal the rays follow.
+    pub ray_normals: RayNormals,
     /// Dilation in texels.
     pub dilate: u32,
     /// Compression and mips.

@@ -10,6 +10,7 @@
 //! (`--max-distance` ↔ `max_distance`, `--samples-per-texel` ↔ `samples_per_texel`).
 
 pub use kiln_bake::mip::{AlphaMode, MipFilter, MipOptions, WrapMode};
+pub use kiln_bake::normal::RayNormals;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
 
@@ -53,6 +54,9 @@ pub struct InputsLayer {
     pub high: Option<PathBuf>,
     /// Extra meshes that occlude AO rays but receive nothing.
     pub occluders: Option<Vec<PathBuf>>,
+    /// A cage for the normal/height rays (`kiln normal --cage`): the low mesh pushed outward,
+    /// same triangles in the same order; rays start on it toward the low surface.
+    pub cage: Option<PathBuf>,
 }
 
 /// `[atlas]`: the options of `kiln atlas`.
@@ -140,6 +144,11 @@ pub struct NormalLayer {
     pub match_by_name: Option<bool>,
     /// Rays ignore back faces of the high mesh.
     pub ignore_backfaces: Option<bool>,
+    /// Which hit a ray keeps: `first_from_cage` (default; Blender's rule) or `nearest`.
+    pub hit: Option<Hit>,
+    /// Which low normal the rays follow: `interpolated` (default) or `averaged` (continuous
+    /// rays across hard edges); no effect with a cage.
+    pub ray_normals: Option<RayNormals>,
     /// Texels of dilation into the padding.
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
@@ -149,6 +158,16 @@ pub struct NormalLayer {
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
     pub mips: Option<MipsLayer>,
+}
+
+/// `[maps.normal] hit`: which high-poly hit a ray keeps (`kiln normal --hit`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Hit {
+    /// The hit nearest to the ray origin at the front of the window or on the cage (Blender).
+    FirstFromCage,
+    /// The hit nearest to the low surface, looking both ways.
+    Nearest,
 }
 
 /// `[maps.height]`: written from the normal baker's rays.
