@@ -38,6 +38,8 @@ fn obj_face_indices_outside_the_file_are_errors_not_overflows() {
         ("f 1 2 9223372036854775807", "line 7: face vertex index 9223372036854775807 is out of range"),
         ("f 1 2 -4", "line 7: face vertex index -4 is out of range (3 defined above it)"),
         ("f 1//1 2//1 3//1", "line 7: face normal index 1 is out of range (0 defined)"),
+        // Found on the rerun: tobj resolves `l` corners too, although kiln ignores lines.
+        ("l 1 -3/-5", "line 7: face texture coordinate index -5 is out of range (3 defined above it)"),
     ] {
         let text = format!("{head}{face}\n");
         let err = kiln_bake::io::obj::parse_obj(path, text.as_bytes()).expect_err(face).to_string();

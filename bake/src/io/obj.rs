@@ -103,7 +103,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     Ok(mesh)
 }
 
-/// Checks every `f` corner's `v/vt/vn` indices before tobj sees them: a positive index against
+/// Checks every `f` and `l` corner's `v/vt/vn` indices before tobj sees them: a positive index against
 /// the elements the whole file defines, a negative (relative) one against those defined above its
 /// line. tobj turns index 0 into "missing" (a face silently loses its UVs) and an index outside
 /// the file into an arithmetic overflow (a panic, or a wrapped index that reads the wrong
@@ -131,7 +131,8 @@ fn check_face_indices(path: &Path, bytes: &[u8]) -> Result<()> {
         if let Some(k) = kind_of(first) {
             above[k] += 1;
         }
-        if first != Some("f") {
+        // tobj resolves `l` (line) corners like face corners, even when it ignores lines.
+        if first != Some("f") && first != Some("l") {
             continue;
         }
         for word in words {
