@@ -244,31 +244,15 @@ impl AxisTaps {
     /// folding out-of-range taps by `wrap`.
     pub fn new(src: u32, dst: u32, filter: MipFilter, wrap: WrapMode) -> AxisTaps {
         assert!(src >= 1 && dst >= 1 && dst <= src, "AxisTaps::new({src}, {dst})");
-        let scale = src as f64 / dst as f64;
-        let radius = filter.support() * scale;
         let mut start = Vec::with_capacity(dst as usize + 1);
         let mut index = Vec::new();
         let mut weight = Vec::new();
-        let mut taps: Vec<(i64, f64)> = Vec::new();
         start.push(0u32);
         for i in 0..dst as i64 {
-            let centre = (i as f64 + 0.5) * scale;
-            let lo = (centre - radius).floor() as i64 - 1;
-            let hi = (centre + radius).ceil() as i64 + 1;
-            taps.clear();
-            for j in lo..=hi {
-                let w = match filter {
-                    MipFilter::Box => {
-                        let (a, b) = (centre - 0.5 * scale, centre + 0.5 * scale);
-                        let overlap = (b.min(j as f64 + 1.0) - a.max(j as f64)).max(0.0);
-                        overlap / scale
-                    }
-                    _ => filter.evaluate((j as f64 + 0.5 - centre) / scale),
-                };
-                if w != 0.0 {
-                    taps.push((wrap.resolve(j, src as i64), w));
-                }
-            }
+            let mut taps: Vec<(i64, f64)> = unfolded_taps(src, dst, filter, i)
+                .into_iter()
+                .map(|(j, w)| (wrap.resolve(j, src as i64), w))
+                .collect();
             // Merge taps that wrap onto the same texel, keep ascending order for locality.
             taps.sort_by_key(|t| t.0);
             let mut merged: Vec<(i64, f64)> = Vec::with_capacity(taps.len());
@@ -287,6 +271,123 @@ impl AxisTaps {
             start.push(index.len() as u32);
         }
         AxisTaps { start, index, weight }
+    }
+}
+
+/// The non-zero filter weights of output texel `i` of an `src → dst` axis, at *unfolded* input
+/// texel indices `j` (ascending, possibly outside `0..src`), not yet normalised.
+fn unfolded_taps(src: u32, dst: u32, filter: MipFilter, i: i64) -> Vec<(i64, f64)> {
+    let scale = src as f64 / dst as f64;
+    let radius = filter.support() * scale;
+    let centre = (i as f64 + 0.5) * scale;
+    let lo = (centre - radius).floor() as i64 - 1;
+    let hi = (centre + radius).ceil() as i64 + 1;
+    (lo..=hi)
+        .filter_map(|j| {
+            let w = match filter {
+                MipFilter::Box => {
+                    let (a, b) = (centre - 0.5 * scale, centre + 0.5 * scale);
+                    let overlap = (b.min(j as f64 + 1.0) - a.max(j as f64)).max(0.0);
+                    overlap / scale
+                }
+                _ => filter.evaluate((j as f64 + 0.5 - centre) / scale),
+            };
+            (w != 0.0).then_some((j, w))
+        })
+        .collect()
+}
+
+/// The taps of one axis as fixed-length runs over a *padded* row: every output texel `i` reads
+/// the `taps` consecutive texels starting at `first[i]` of the row extended by `pad` texels on
+/// the left and enough on the right ([`TapRuns::padded_len`]), the extension filled by the wrap
+/// mode. Weights are stored `taps` per output texel (zero where a texel's run is shorter).
+///
+/// Compared with [`AxisTaps`], taps that fold onto the same texel stay separate (the padded row
+/// holds the texel twice), so every output texel has the same tap count and a contiguous run:
+/// the inner loops need no index loads. On a 2:1 axis every output texel has the same phase,
+/// so one weight set serves the whole axis ([`TapRuns::uniform_stride`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TapRuns {
+    /// Input texels.
+    pub src: usize,
+    /// Output texels.
+    pub dst: usize,
+    /// Taps per output texel.
+    pub taps: usize,
+    /// Padding texels before input texel 0.
+    pub pad: usize,
+    /// Padding texels after the last input texel.
+    pub pad_right: usize,
+    /// First padded texel of each output texel's run.
+    pub first: Vec<u32>,
+    /// `taps` normalised weights per output texel.
+    pub weight: Vec<f32>,
+    /// Wrap mode the padding follows.
+    pub wrap: WrapMode,
+}
+
+impl TapRuns {
+    /// The runs for resampling `src` texels to `dst` texels (`1 ≤ dst ≤ src`) with `filter`. A
+    /// 1-texel axis is the identity (every tap folds onto its only texel).
+    pub fn new(src: u32, dst: u32, filter: MipFilter, wrap: WrapMode) -> TapRuns {
+        assert!(src >= 1 && dst >= 1 && dst <= src, "TapRuns::new({src}, {dst})");
+        let (n, m) = (src as usize, dst as usize);
+        if src == dst {
+            return TapRuns {
+                src: n,
+                dst: m,
+                taps: 1,
+                pad: 0,
+                pad_right: 0,
+                first: (0..dst).collect(),
+                weight: vec![1.0; m],
+                wrap,
+            };
+        }
+        let all: Vec<Vec<(i64, f64)>> = (0..m as i64).map(|i| unfolded_taps(src, dst, filter, i)).collect();
+        let taps = all.iter().map(|t| (t.last().unwrap().0 - t[0].0 + 1) as usize).max().unwrap_or(1);
+        let lowest = all.iter().map(|t| t[0].0).min().unwrap_or(0);
+        let highest = all.iter().map(|t| t[0].0 + taps as i64).max().unwrap_or(0);
+        let pad = (-lowest).max(0) as usize;
+        let pad_right = (highest - n as i64).max(0) as usize;
+        let mut first = Vec::with_capacity(m);
+        let mut weight = vec![0f32; m * taps];
+        for (i, t) in all.iter().enumerate() {
+            let j0 = t[0].0;
+            first.push((j0 + pad as i64) as u32);
+            let sum: f64 = t.iter().map(|x| x.1).sum();
+            for &(j, w) in t {
+                weight[i * taps + (j - j0) as usize] = (w / sum) as f32;
+            }
+        }
+        TapRuns { src: n, dst: m, taps, pad, pad_right, first, weight, wrap }
+    }
+
+    /// Length in texels of a padded row.
+    pub fn padded_len(&self) -> usize {
+        self.pad + self.src + self.pad_right
+    }
+
+    /// The `taps` weights of output texel `i`.
+    #[inline]
+    pub fn weights(&self, i: usize) -> &[f32] {
+        &self.weight[i * self.taps..(i + 1) * self.taps]
+    }
+
+    /// The input texel (in `0..src`) that padded texel `p` holds.
+    #[inline]
+    pub fn source(&self, p: usize) -> usize {
+        self.wrap.resolve(p as i64 - self.pad as i64, self.src as i64) as usize
+    }
+
+    /// Whether the axis is one fixed stencil of stride 2: all output texels share one weight set
+    /// and output `i` starts at `first[0] + 2i` (every 2:1 axis, and any axis with one output).
+    pub fn is_uniform_halving(&self) -> bool {
+        let w0 = self.weights(0);
+        (1..self.dst).all(|i| {
+            self.first[i] as usize == self.first[0] as usize + 2 * i
+                && self.weights(i).iter().zip(w0).all(|(a, b)| a.to_bits() == b.to_bits())
+        })
     }
 }
 

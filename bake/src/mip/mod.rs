@@ -28,14 +28,14 @@
 pub mod coverage;
 pub mod filter;
 pub mod resample;
+pub mod srgb;
 
-pub use filter::{AxisTaps, MipFilter, WrapMode};
+pub use filter::{AxisTaps, MipFilter, TapRuns, WrapMode};
 
 use crate::error::{Error, Result};
-use crate::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image};
+use crate::image::{ColorSpace, Image};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 /// What the last channel of a 2- or 4-channel image means to the filter (CLI `--alpha`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -241,7 +241,10 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
     let (wrap_u, wrap_v) = options.resolved_wrap();
     let threshold = options.alpha_coverage;
 
-    let (mut work, wc) = to_working(image, layout);
+    // Without a coverage mask, level 1 reads level 0's working rows as it needs them instead of
+    // a whole decoded copy of level 0 (the largest buffer of the chain).
+    let stream = matches!(layout, Layout::Color { .. }) && mask0.is_none();
+    let (mut work, wc) = if stream { (Vec::new(), c_in as usize) } else { to_working(image, layout) };
     let mut mask = mask0;
     let mut levels = Vec::with_capacity(count as usize);
     let mut stats = Vec::with_capacity(count as usize);
@@ -256,7 +259,7 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
             let mean = mean_length(&work, wc);
             (image.clone(), Some(mean))
         }
-        _ => (image.clone(), None),
+        _ => (parallel_copy(image), None),
     };
     stats.push(MipLevelStats {
         level: 0,
@@ -268,11 +271,6 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
         mask_coverage: mask.as_ref().map(|m| fraction(m)),
     });
     levels.push(level0);
-    // Straight (un-premultiplied) linear colour of the previous level, for the transparent fallback.
-    let mut prev_straight: Option<Vec<f32>> = match layout {
-        Layout::Color { weighted: true, .. } => Some(straight_colour(&work, wc, None, w0, h0, 0, 0)),
-        _ => None,
-    };
 
     if let Some(m) = &mask {
         work = redilate(work, w0, h0, wc, m, dilation_radius(options.filter, w0, h0));
@@ -280,9 +278,18 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
     let (mut w, mut h) = (w0, h0);
     for level in 1..count {
         let (nw, nh) = level_size(w0, h0, level);
-        let horizontal = AxisTaps::new(w, nw, options.filter, wrap_u);
-        let vertical = AxisTaps::new(h, nh, options.filter, wrap_v);
-        let mut next = resample::downsample(&work, w as usize, wc, &horizontal, &vertical);
+        let horizontal = TapRuns::new(w, nw, options.filter, wrap_u);
+        let vertical = TapRuns::new(h, nh, options.filter, wrap_v);
+        let decode_level0 = |r: usize, row: &mut [f32]| {
+            let n = w0 as usize * wc;
+            working_row(&image.data[r * n..(r + 1) * n], row, wc, layout);
+        };
+        let source = if level == 1 && stream {
+            resample::Source::Rows(&decode_level0)
+        } else {
+            resample::Source::Image(&work)
+        };
+        let mut next = resample::downsample_from(source, w as usize, wc, &horizontal, &vertical);
         if let Some(m) = &mask {
             let next_mask = downsample_mask(m, w, h, nw, nh);
             // The next level's taps reach this far (in its texels) from an inside texel.
@@ -295,14 +302,12 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
                 (img, Some(mean))
             }
             Layout::Color { srgb, alpha, weighted } => {
-                let straight = if weighted {
-                    let s = straight_colour(&next, wc, prev_straight.as_deref(), nw, nh, w, h);
-                    Some(s)
-                } else {
-                    None
+                let above = match level {
+                    1 if stream => Above::Input(&image.data),
+                    1 => Above::Working(&work),
+                    _ => Above::Output(&levels[level as usize - 1].data),
                 };
-                let img = color_output(straight.as_deref().unwrap_or(&next), &next, nw, nh, wc, srgb, alpha);
-                prev_straight = straight;
+                let img = color_output(&next, nw, nh, wc, srgb, alpha, weighted.then_some((above, w, h)));
                 (img, None)
             }
         };
@@ -344,20 +349,61 @@ fn alpha_values(image: &Image) -> impl Iterator<Item = f32> + '_ {
     image.data.iter().skip(c - 1).step_by(c).copied().filter(move |_| has)
 }
 
-/// The 256 linear values of the 8-bit sRGB codes, computed by [`srgb_to_linear`] itself so the
-/// fast path gives the same bits as the slow one.
-fn srgb_lut() -> &'static [f32; 256] {
-    static LUT: OnceLock<[f32; 256]> = OnceLock::new();
-    LUT.get_or_init(|| std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0)))
+/// The input unchanged, copied by all threads (it is the largest level of the output).
+fn parallel_copy(image: &Image) -> Image {
+    let mut data = Vec::with_capacity(image.data.len());
+    image.data.par_iter().copied().collect_into_vec(&mut data);
+    Image {
+        width: image.width,
+        height: image.height,
+        channels: image.channels,
+        color_space: image.color_space,
+        data,
+    }
 }
 
-#[inline]
-fn decode_srgb(v: f32, lut: &[f32; 256]) -> f32 {
-    let k = (v * 255.0).round();
-    if (0.0..=255.0).contains(&k) && k / 255.0 == v {
-        lut[k as usize]
-    } else {
-        srgb_to_linear(v.max(0.0))
+/// One row of a colour level 0 in working form: linear light, colour times alpha when weighted.
+fn working_row(input: &[f32], out: &mut [f32], c: usize, layout: Layout) {
+    #[cfg(target_arch = "x86_64")]
+    if resample::wide_kernel_available() {
+        // SAFETY: the CPU has AVX2 (checked by `wide_kernel_available`).
+        unsafe { working_row_avx2(input, out, c, layout) };
+        return;
+    }
+    working_row_body(input, out, c, layout)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2")]
+unsafe fn working_row_avx2(input: &[f32], out: &mut [f32], c: usize, layout: Layout) {
+    working_row_body(input, out, c, layout)
+}
+
+#[inline(always)]
+fn working_row_body(input: &[f32], out: &mut [f32], c: usize, layout: Layout) {
+    let Layout::Color { srgb, alpha, weighted } = layout else { unreachable!("working_row on a normal map") };
+    let decoder = srgb::Decoder::new();
+    if srgb && alpha && weighted && c == 4 {
+        // The common case (8-bit sRGB RGBA): one exactness test per texel.
+        for (o, t) in out.chunks_exact_mut(4).zip(input.chunks_exact(4)) {
+            let a = t[3];
+            let lin = decoder
+                .decode3_codes([t[0], t[1], t[2]])
+                .unwrap_or_else(|| [t[0], t[1], t[2]].map(|v| decoder.decode(v)));
+            o.copy_from_slice(&[lin[0] * a, lin[1] * a, lin[2] * a, a]);
+        }
+        return;
+    }
+    let colour = if alpha { c - 1 } else { c };
+    for (o, t) in out.chunks_exact_mut(c).zip(input.chunks_exact(c)) {
+        let a = if alpha { t[c - 1] } else { 1.0 };
+        for (o, &v) in o[..colour].iter_mut().zip(&t[..colour]) {
+            let v = if srgb { decoder.decode(v) } else { v };
+            *o = if weighted { v * a } else { v };
+        }
+        if alpha {
+            o[c - 1] = a;
+        }
     }
 }
 
@@ -366,21 +412,12 @@ fn to_working(image: &Image, layout: Layout) -> (Vec<f32>, usize) {
     let c = image.channels as usize;
     let texels = image.data.par_chunks(c);
     match layout {
-        Layout::Color { srgb, alpha, weighted } => {
-            let lut = srgb_lut();
-            let colour = if alpha { c - 1 } else { c };
-            let mut out = image.data.clone();
-            out.par_chunks_mut(c).for_each(|t| {
-                let a = if alpha { t[c - 1] } else { 1.0 };
-                for v in &mut t[..colour] {
-                    if srgb {
-                        *v = decode_srgb(*v, lut);
-                    }
-                    if weighted {
-                        *v *= a;
-                    }
-                }
-            });
+        Layout::Color { .. } => {
+            let row = image.width as usize * c;
+            let mut out = vec![0f32; image.data.len()];
+            out.par_chunks_mut(row)
+                .zip(image.data.par_chunks(row))
+                .for_each(|(o, i)| working_row(i, o, c, layout));
             (out, c)
         }
         Layout::Normal { input_channels } => {
@@ -415,64 +452,77 @@ fn mean_length(work: &[f32], wc: usize) -> f32 {
     (sum / (work.len() / wc).max(1) as f64) as f32
 }
 
-/// Colour divided by alpha (linear, colour channels only, `colour` per texel). Texels whose
-/// filtered alpha is ~0 take the straight colour of the nearest texel of the level above
-/// (`prev`, `pw × ph`), or 0 at level 0.
-fn straight_colour(
-    work: &[f32],
-    wc: usize,
-    prev: Option<&[f32]>,
-    w: u32,
-    h: u32,
-    pw: u32,
-    ph: u32,
-) -> Vec<f32> {
-    let colour = wc - 1;
-    let mut out = vec![0f32; work.len() / wc * colour];
-    let (w, h) = (w as usize, h as usize);
-    out.par_chunks_mut(w * colour).enumerate().for_each(|(y, row)| {
-        for x in 0..w {
-            let t = &work[(y * w + x) * wc..(y * w + x + 1) * wc];
-            let a = t[colour];
-            let o = &mut row[x * colour..(x + 1) * colour];
-            if a > TRANSPARENT {
-                for (o, &v) in o.iter_mut().zip(&t[..colour]) {
-                    *o = v / a;
-                }
-            } else if let Some(p) = prev {
-                // Nearest texel of the level above: the one containing this texel's centre.
-                let px = (((x as f64 + 0.5) * pw as f64 / w as f64) as usize).min(pw as usize - 1);
-                let py = (((y as f64 + 0.5) * ph as f64 / h as f64) as usize).min(ph as usize - 1);
-                let i = (py * pw as usize + px) * colour;
-                o.copy_from_slice(&p[i..i + colour]);
-            }
-        }
-    });
-    out
+/// Where a fully transparent texel takes its colour from: the nearest texel of the level above,
+/// read from that level's output colour (levels ≥ 1, already encoded), or from level 0's
+/// premultiplied working texels or its input texels (straight colour recomputed exactly as the
+/// working form defines it; 0 when that texel is transparent too).
+#[derive(Clone, Copy)]
+enum Above<'a> {
+    Output(&'a [f32]),
+    Working(&'a [f32]),
+    Input(&'a [f32]),
 }
 
-/// An output colour level from straight linear colour (`colour_src`, `colour` or `wc` channels per
-/// texel) and the working level (for alpha).
+/// An output colour level from its working level (premultiplied when `weighted` is given):
+/// colour divided by alpha (texels whose filtered alpha is ~0 take the colour of the nearest
+/// texel of the level above, `pw × ph`, see [`Above`]), sRGB-encoded when `srgb`.
 fn color_output(
-    colour_src: &[f32],
     work: &[f32],
     w: u32,
     h: u32,
     wc: usize,
     srgb: bool,
     alpha: bool,
+    weighted: Option<(Above, u32, u32)>,
 ) -> Image {
     let colour = if alpha { wc - 1 } else { wc };
-    let src_stride = colour_src.len() / (w as usize * h as usize);
+    let wu = w as usize;
+    let encoder = srgb::Encoder::new();
+    let decoder = srgb::Decoder::new();
+    let encode = |v: f32| if srgb { encoder.encode(v) } else { v.max(0.0) };
     let mut data = vec![0f32; work.len()];
-    data.par_chunks_mut(wc).enumerate().for_each(|(i, o)| {
-        let s = &colour_src[i * src_stride..i * src_stride + colour];
-        for (o, &v) in o[..colour].iter_mut().zip(s) {
-            let v = v.max(0.0);
-            *o = if srgb { linear_to_srgb(v.min(1.0)) } else { v };
-        }
-        if alpha {
-            o[colour] = work[i * wc + colour].clamp(0.0, 1.0);
+    data.par_chunks_mut(wu * wc).enumerate().for_each(|(y, out)| {
+        for (x, (o, t)) in
+            out.chunks_exact_mut(wc).zip(work[y * wu * wc..(y + 1) * wu * wc].chunks_exact(wc)).enumerate()
+        {
+            match weighted {
+                Some((above, pw, ph)) if t[colour] <= TRANSPARENT => {
+                    // Nearest texel of the level above: the one containing this texel's centre.
+                    let px = (((x as f64 + 0.5) * pw as f64 / w as f64) as usize).min(pw as usize - 1);
+                    let py = (((y as f64 + 0.5) * ph as f64 / h as f64) as usize).min(ph as usize - 1);
+                    let u = (py * pw as usize + px) * wc;
+                    match above {
+                        Above::Output(p) => o[..colour].copy_from_slice(&p[u..u + colour]),
+                        Above::Working(p) => {
+                            let pa = p[u + colour];
+                            for (o, &v) in o[..colour].iter_mut().zip(&p[u..u + colour]) {
+                                *o = encode(if pa > TRANSPARENT { v / pa } else { 0.0 });
+                            }
+                        }
+                        Above::Input(p) => {
+                            let pa = p[u + colour];
+                            for (o, &v) in o[..colour].iter_mut().zip(&p[u..u + colour]) {
+                                let v = if srgb { decoder.decode(v) } else { v };
+                                *o = encode(if pa > TRANSPARENT { v * pa / pa } else { 0.0 });
+                            }
+                        }
+                    }
+                }
+                Some(_) => {
+                    let a = t[colour];
+                    for (o, &v) in o[..colour].iter_mut().zip(&t[..colour]) {
+                        *o = encode(v / a);
+                    }
+                }
+                None => {
+                    for (o, &v) in o[..colour].iter_mut().zip(&t[..colour]) {
+                        *o = encode(v);
+                    }
+                }
+            }
+            if alpha {
+                o[colour] = t[colour].clamp(0.0, 1.0);
+            }
         }
     });
     Image {
