@@ -127,6 +127,8 @@ impl Encoder {
     /// Linear `v` to sRGB-encoded, `v` clamped to `[0, 1]` first (NaN gives 0).
     #[inline]
     pub fn encode(&self, v: f32) -> f32 {
+        // max/min rather than clamp: NaN must become 0 (clamp keeps it, and NaN has no piece).
+        #[allow(clippy::manual_clamp)]
         let v = v.max(0.0).min(1.0);
         if v <= BREAK {
             return v * 12.92;
