@@ -95,3 +95,40 @@ fn dds_fourcc_with_control_bytes_gives_a_one_line_error() {
     let msg = err.to_string();
     assert!(msg.starts_with("f.dds: ") && !msg.chars().any(char::is_control), "{msg:?}");
 }
+
+/// Found by the `raster` fuzz target: a sub-sample inside the fixed-point (rounded) copy of a UV
+/// sliver lay a rounding error outside the unrounded one, and its clamped barycentrics put the
+/// interpolated point 0.28 texels away from the sample (a wrong world position for the bake
+/// rays). Inside samples now take the weights of the nearest point of the unrounded triangle.
+#[test]
+fn raster_sliver_barycentrics_reproduce_the_sample_point() {
+    use glam::{Vec2, Vec3};
+    let uv = [Vec2::new(-0.9954681, -0.9977111), Vec2::new(0.16470587, 0.9922179), Vec2::new(-1.0, -1.0)];
+    let mesh = kiln_bake::mesh::Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        uvs: Some(uv.to_vec()),
+        indices: vec![[0, 1, 2]],
+        ..Default::default()
+    };
+    let (w, h, n) = (32u32, 8u32, 4u32);
+    let samples = kiln_bake::raster::rasterize(&mesh, w, h, n).expect("rasterizes");
+    let inside: Vec<_> = samples.iter().filter(|s| s.inside).collect();
+    assert!(!inside.is_empty(), "the sliver covers sub-samples");
+    for s in inside {
+        let b = s.barycentrics;
+        let p = uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2];
+        let (i, j) = ((s.sub % n) as f32, (s.sub / n) as f32);
+        let point = Vec2::new(
+            (s.x as f32 + (i + 0.5) / n as f32) / w as f32,
+            (s.y as f32 + (j + 0.5) / n as f32) / h as f32,
+        );
+        let off = (p - point) * Vec2::new(w as f32, h as f32);
+        assert!(
+            off.abs().max_element() < 0.01,
+            "({}, {}) sub {}: weights {b:?} are {off:?} texels off",
+            s.x,
+            s.y,
+            s.sub
+        );
+    }
+}

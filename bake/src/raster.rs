@@ -268,8 +268,11 @@ impl<'a> Rasterizer<'a> {
                     };
                     let tri = self.tris[t as usize].as_ref().expect("covering triangles are prepared");
                     let (w, q) = if inside_tri {
-                        let q = to_texels(p);
-                        (weights(tri, q), q)
+                        // The point is inside the fixed-point triangle; it can still lie a
+                        // rounding error outside the unrounded one, and on a sliver the weights
+                        // of such a point are far from any point of the triangle. Weigh the
+                        // nearest point of the unrounded triangle (the point itself when inside).
+                        (nearest_point(tri, p).0 .0, to_texels(p))
                     } else {
                         nearest_point(tri, p).0
                     };
@@ -386,9 +389,9 @@ fn inside(tri: &RasterTri, p: [i64; 2]) -> bool {
     test(a, b) && test(b, c) && test(c, a)
 }
 
-/// Barycentric weights of the texel-unit point `p` over the (reordered, unrounded) corners.
-/// A point inside the fixed-point triangle can lie a rounding error outside the unrounded one:
-/// weights are clamped to be non-negative and renormalised.
+/// Barycentric weights of the texel-unit point `p` over the (reordered, unrounded) corners, for a
+/// point inside them (weights clamped to be non-negative against floating-point error, and
+/// renormalised).
 #[inline]
 fn weights(tri: &RasterTri, p: [f64; 2]) -> [f64; 3] {
     let [a, b, c] = tri.f;

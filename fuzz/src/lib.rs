@@ -190,7 +190,13 @@ pub fn raster(data: &[u8]) {
         let idx = mesh.indices[s.triangle as usize];
         let uv = uvs[idx[0] as usize] * w[0] + uvs[idx[1] as usize] * w[1] + uvs[idx[2] as usize] * w[2];
         let tol = 2e-3 * (1.0 + uv.abs().max_element());
-        assert!((uv - s.uv).abs().max_element() < tol, "uv {:?} but barycentrics give {uv:?}", s.uv);
+        assert!(
+            (uv - s.uv).abs().max_element() < tol,
+            "uv {:?} but barycentrics {w:?} give {uv:?} on UV triangle {:?} ({width}x{height}, inside {})",
+            s.uv,
+            idx.map(|i| uvs[i as usize]),
+            s.inside
+        );
         if s.inside {
             let i = s.sub % n;
             let j = s.sub / n;
