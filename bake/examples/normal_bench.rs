@@ -14,7 +14,7 @@
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
-use kiln_bake::normal::{bake_normal_map, NormalBakeOptions};
+use kiln_bake::normal::{bake_normal_map, NormalBakeOptions, RayNormals};
 use kiln_bake::normal_verify::{verify_normal_map, HighReference, VerifyOptions};
 use std::path::{Path, PathBuf};
 
@@ -24,6 +24,7 @@ struct Pair {
     high: &'static str,
     extrusion: f32,
     max_ray_distance: f32,
+    ray_normals: RayNormals,
 }
 
 const PAIRS: &[Pair] = &[
@@ -33,14 +34,23 @@ const PAIRS: &[Pair] = &[
         high: "bumpyplane_high",
         extrusion: 0.1,
         max_ray_distance: 0.2,
+        ray_normals: RayNormals::Interpolated,
     },
-    Pair { case: "monkey", low: "monkey_low", high: "monkey_high", extrusion: 0.05, max_ray_distance: 0.15 },
+    Pair {
+        case: "monkey",
+        low: "monkey_low",
+        high: "monkey_high",
+        extrusion: 0.05,
+        max_ray_distance: 0.15,
+        ray_normals: RayNormals::Interpolated,
+    },
     Pair {
         case: "roundbox_smooth",
         low: "roundbox_low_smooth",
         high: "roundbox_high",
         extrusion: 0.05,
         max_ray_distance: 0.5,
+        ray_normals: RayNormals::Interpolated,
     },
     Pair {
         case: "roundbox_hard",
@@ -48,6 +58,15 @@ const PAIRS: &[Pair] = &[
         high: "roundbox_high",
         extrusion: 0.05,
         max_ray_distance: 0.5,
+        ray_normals: RayNormals::Interpolated,
+    },
+    Pair {
+        case: "roundbox_hardedges",
+        low: "roundbox_low_hardedges",
+        high: "roundbox_high",
+        extrusion: 0.05,
+        max_ray_distance: 0.5,
+        ray_normals: RayNormals::Averaged,
     },
 ];
 
@@ -200,7 +219,13 @@ fn main() {
         let back = pair.max_ray_distance - pair.extrusion;
         for &res in resolutions.iter().filter(|&&r| only_res.is_none_or(|o| o == r)) {
             // About 65k verified texels whatever the resolution.
-            let vopts = VerifyOptions { front, back, stride: (res / 256).max(1), ..Default::default() };
+            let vopts = VerifyOptions {
+                front,
+                back,
+                stride: (res / 256).max(1),
+                ray_normals: pair.ray_normals,
+                ..Default::default()
+            };
             let blender_error = blender_map(&refdir, pair.case, res).map(|m| {
                 verify_normal_map(&low, &reference, &m, None, &vopts).expect("verify").error.mean_deg
             });
@@ -211,6 +236,7 @@ fn main() {
                     max_front: Some(front),
                     max_back: Some(back),
                     samples_per_texel: spp,
+                    ray_normals: pair.ray_normals,
                     ..Default::default()
                 };
                 let mut times = Vec::new();
