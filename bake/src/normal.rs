@@ -60,6 +60,10 @@ use std::time::Instant;
 /// diagonal, when neither a distance nor a cage is given.
 pub const DEFAULT_WINDOW_FRACTION: f32 = 0.025;
 
+/// With [`HitSelection::NearestToSurface`], how far behind the low surface point both rays
+/// start, as a fraction of the whole window (front + back).
+const NEAREST_LEAD: f32 = 0.005;
+
 /// Which high-poly hit a ray keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -354,12 +358,19 @@ impl Tracer<'_> {
                             .map(|h| (h, origin - d * h.t, d))
                     }
                     HitSelection::NearestToSurface => {
-                        let out = self.closest(group, p, d, self.front);
-                        let inn = self.closest(group, p, -d, self.back);
+                        // Both rays start `lead` behind P, so a high surface through P itself
+                        // (flat areas of a sculpt coincide with the low mesh) is found by both
+                        // instead of by neither; distances are then measured from P.
+                        let lead = NEAREST_LEAD * (self.front + self.back);
+                        let out = self.closest(group, p - d * lead, d, self.front + lead);
+                        let inn = self.closest(group, p + d * lead, -d, self.back + lead);
+                        let from_p = |h: &Hit| (h.t - lead).abs();
                         match (out, inn) {
-                            (Some(o), Some(i)) if i.t < o.t => Some((i, p - d * i.t, d)),
-                            (Some(o), _) => Some((o, p + d * o.t, d)),
-                            (None, Some(i)) => Some((i, p - d * i.t, d)),
+                            (Some(o), Some(i)) if from_p(&i) < from_p(&o) => {
+                                Some((i, p - d * (i.t - lead), d))
+                            }
+                            (Some(o), _) => Some((o, p + d * (o.t - lead), d)),
+                            (None, Some(i)) => Some((i, p - d * (i.t - lead), d)),
                             (None, None) => None,
                         }
                     }
@@ -627,6 +638,38 @@ pub fn bake_normal_map(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `--hit nearest` missed every texel where the high surface passes through the low one
+    /// (25.7 % of the example crate, whose flat panels coincide with its low faces): both rays
+    /// started exactly on the high surface and neither reported it.
+    #[test]
+    fn nearest_hit_finds_a_high_surface_through_the_low_one() {
+        use glam::{Vec2, Vec3};
+        let quad = |z: f32| Mesh {
+            positions: vec![
+                Vec3::new(0.0, 0.0, z),
+                Vec3::new(1.0, 0.0, z),
+                Vec3::new(1.0, 1.0, z),
+                Vec3::new(0.0, 1.0, z),
+            ],
+            normals: Some(vec![Vec3::Z; 4]),
+            uvs: Some(vec![
+                Vec2::new(0.0, 1.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(0.0, 0.0),
+            ]),
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..Default::default()
+        };
+        let (low, high) = (quad(0.0), quad(0.0));
+        for hit_selection in [HitSelection::FirstFromCage, HitSelection::NearestToSurface] {
+            let opts = NormalBakeOptions { width: 16, height: 16, hit_selection, ..Default::default() };
+            let baked = bake_normal_map(&low, &high, None, &opts).unwrap();
+            assert_eq!(baked.stats.texels_missed, 0, "{hit_selection:?}: {:?}", baked.stats);
+            assert!(baked.stats.texels_baked > 200);
+        }
+    }
 
     #[test]
     fn base_names_pair_low_and_high() {

@@ -107,7 +107,7 @@ fn cage_and_ray_keys_reach_the_normal_baker() {
     assert_eq!(v["maps"]["normal"]["hit"], "nearest");
     assert_eq!(v["maps"]["normal"]["ray_normals"], "interpolated");
     let mut maps = Vec::new();
-    for name in ["plain", "caged", "flat", "averaged"] {
+    for name in ["plain", "caged", "flat", "averaged", "nearest"] {
         let o = run_in(&dir, &["bake", &format!("{name}.bake.toml")]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
         let out = dir.join("out").join(name);
