@@ -8,10 +8,17 @@
 //! ```
 //!
 //! Mpix/s counts level-0 megapixels per second of the whole chain, 8-bit in → 8-bit levels out
-//! (kiln's u8 ↔ float conversions included). Rows differ in what they compute:
-//! - kiln: linear light (sRGB decode/encode), colour weighted by alpha, float accumulation.
-//! - fir linear u16: fir's sRGB mapper to 16-bit linear, alpha multiplied/divided by fir, back
-//!   to 8-bit sRGB per level: the nearest fir pipeline to kiln's in correctness.
+//! (kiln's u8 ↔ float conversions included: kiln's API is float images, so its rows pay for
+//! making the float image and quantising every level back to bytes, on the pool's threads like
+//! kiln's own work). Every pipeline is given the input bytes, produces levels 1.. as bytes, and
+//! builds each level from the previous one in its own working form. Rows differ in what they
+//! compute:
+//! - kiln: linear light (sRGB decode/encode), colour weighted by alpha, float accumulation,
+//!   through `generate_mips_owned` (the float image becomes level 0, as the bench no longer
+//!   needs it).
+//! - fir linear u16: fir's sRGB mapper to 16-bit linear, alpha multiplied/divided by fir at
+//!   every level (`use_alpha`), back to 8-bit sRGB per level: the same work as kiln's row (full
+//!   chain to 1×1, linear light, premultiplied alpha), the nearest fir pipeline in correctness.
 //! - fir linear f32: the chain in linear f32 (the same conversions as kiln), fir filtering.
 //! - fir gamma u8: fir on the 8-bit sRGB values directly (not linear light; its fastest path).
 //! - image gamma u8: `image::imageops::resize`, sRGB values, no alpha weighting, one thread.
@@ -20,7 +27,8 @@
 
 use fast_image_resize as fir;
 use kiln_bake::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image};
-use kiln_bake::mip::{generate_mips, level_count, level_size, MipFilter, MipOptions};
+use kiln_bake::mip::{generate_mips_owned, level_count, level_size, MipFilter, MipOptions};
+use rayon::prelude::*;
 use std::time::Instant;
 
 fn input(size: u32) -> Vec<u8> {
@@ -70,12 +78,13 @@ fn kiln_chain(src: &[u8], size: u32, filter: MipFilter) -> usize {
         height: size,
         channels: 4,
         color_space: ColorSpace::Srgb,
-        data: src.iter().map(|&v| v as f32 / 255.0).collect(),
+        data: src.par_iter().map(|&v| v as f32 / 255.0).collect(),
     };
-    let chain = generate_mips(&img, &MipOptions { filter, ..MipOptions::default() }, None).expect("chain");
+    let chain =
+        generate_mips_owned(img, &MipOptions { filter, ..MipOptions::default() }, None).expect("chain");
     let mut bytes = 0;
     for l in &chain.levels[1..] {
-        let q: Vec<u8> = l.data.iter().map(|&v| kiln_bake::io::image::quantize(v, 255.0) as u8).collect();
+        let q: Vec<u8> = l.data.par_iter().map(|&v| kiln_bake::io::image::quantize(v, 255.0) as u8).collect();
         bytes += q.len();
     }
     bytes
@@ -126,7 +135,7 @@ fn fir_chain(src: &[u8], size: u32, filter: MipFilter, mode: &str) -> usize {
         _ => {
             // f32 linear: the same u8 → linear decode and linear → sRGB encode kiln performs.
             let lin: Vec<f32> = src
-                .chunks_exact(4)
+                .par_chunks_exact(4)
                 .flat_map(|p| {
                     [
                         srgb_to_linear(p[0] as f32 / 255.0),
@@ -144,7 +153,7 @@ fn fir_chain(src: &[u8], size: u32, filter: MipFilter, mode: &str) -> usize {
                 resizer.resize(&cur, &mut dst, &opts).unwrap();
                 let out: Vec<u8> = dst
                     .buffer()
-                    .chunks_exact(16)
+                    .par_chunks_exact(16)
                     .flat_map(|p| {
                         let f = |i: usize| f32::from_le_bytes([p[i], p[i + 1], p[i + 2], p[i + 3]]);
                         let e = |v: f32| {

@@ -209,6 +209,44 @@ enum Layout {
 /// Builds the mip chain of `image`. `coverage_mask` (same size as the image; channel 0 ≥ 0.5
 /// means inside a chart) turns on per-level re-dilation of the texels outside the charts.
 pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<&Image>) -> Result<MipChain> {
+    generate(Level0::Borrowed(image), options, coverage_mask)
+}
+
+/// [`generate_mips`] for a caller that no longer needs `image`: it becomes level 0 of the
+/// chain as it is, which saves copying the largest level (same results).
+pub fn generate_mips_owned(
+    image: Image,
+    options: &MipOptions,
+    coverage_mask: Option<&Image>,
+) -> Result<MipChain> {
+    generate(Level0::Owned(image), options, coverage_mask)
+}
+
+/// The input of a chain, lent or given.
+enum Level0<'a> {
+    Borrowed(&'a Image),
+    Owned(Image),
+}
+
+impl Level0<'_> {
+    fn get(&self) -> &Image {
+        match self {
+            Level0::Borrowed(i) => i,
+            Level0::Owned(i) => i,
+        }
+    }
+
+    /// The input as level 0 of the output (a copy only when it was lent).
+    fn into_image(self) -> Image {
+        match self {
+            Level0::Borrowed(i) => parallel_copy(i),
+            Level0::Owned(i) => i,
+        }
+    }
+}
+
+fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) -> Result<MipChain> {
+    let image = input.get();
     options.validate(image.channels, image.color_space)?;
     let (w0, h0, c_in) = (image.width, image.height, image.channels);
     if w0 == 0 || h0 == 0 || image.data.len() != w0 as usize * h0 as usize * c_in as usize {
@@ -257,9 +295,10 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
         }
         Layout::Normal { .. } => {
             let mean = mean_length(&work, wc);
-            (image.clone(), Some(mean))
+            (input.into_image(), Some(mean))
         }
-        _ => (parallel_copy(image), None),
+        // From here on a colour chain reads its input as `levels[0]`, which is the input unchanged.
+        _ => (input.into_image(), None),
     };
     stats.push(MipLevelStats {
         level: 0,
@@ -280,9 +319,10 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
         let (nw, nh) = level_size(w0, h0, level);
         let horizontal = TapRuns::new(w, nw, options.filter, wrap_u);
         let vertical = TapRuns::new(h, nh, options.filter, wrap_v);
+        let input = &levels[0].data;
         let decode_level0 = |r: usize, row: &mut [f32]| {
             let n = w0 as usize * wc;
-            working_row(&image.data[r * n..(r + 1) * n], row, wc, layout);
+            working_row(&input[r * n..(r + 1) * n], row, wc, layout);
         };
         let source = if level == 1 && stream {
             resample::Source::Rows(&decode_level0)
@@ -303,7 +343,7 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
             }
             Layout::Color { srgb, alpha, weighted } => {
                 let above = match level {
-                    1 if stream => Above::Input(&image.data),
+                    1 if stream => Above::Input(&levels[0].data),
                     1 => Above::Working(&work),
                     _ => Above::Output(&levels[level as usize - 1].data),
                 };
@@ -488,9 +528,11 @@ fn color_output(
             match weighted {
                 Some((above, pw, ph)) if t[colour] <= TRANSPARENT => {
                     // Nearest texel of the level above: the one containing this texel's centre.
-                    let px = (((x as f64 + 0.5) * pw as f64 / w as f64) as usize).min(pw as usize - 1);
-                    let py = (((y as f64 + 0.5) * ph as f64 / h as f64) as usize).min(ph as usize - 1);
-                    let u = (py * pw as usize + px) * wc;
+                    // (x + 0.5)·pw / w, exactly, in integers.
+                    let near = |x: usize, n: u32, pn: u32| {
+                        (((2 * x as u64 + 1) * pn as u64 / (2 * n as u64)) as usize).min(pn as usize - 1)
+                    };
+                    let u = (near(y, h, ph) * pw as usize + near(x, w, pw)) * wc;
                     match above {
                         Above::Output(p) => o[..colour].copy_from_slice(&p[u..u + colour]),
                         Above::Working(p) => {
@@ -610,4 +652,26 @@ fn downsample_mask(mask: &[bool], w: u32, h: u32, nw: u32, nh: u32) -> Vec<bool>
         }
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn owned_and_borrowed_inputs_give_the_same_chain() {
+        for (channels, space) in [(4u32, ColorSpace::Srgb), (3, ColorSpace::Linear), (2, ColorSpace::Srgb)] {
+            let (w, h) = (37u32, 20u32);
+            let data = (0..w * h * channels).map(|i| ((i * 37) % 256) as f32 / 255.0).collect();
+            let image = Image { width: w, height: h, channels, color_space: space, data };
+            let options = MipOptions { filter: MipFilter::Lanczos, ..MipOptions::default() };
+            let a = generate_mips(&image, &options, None).unwrap();
+            let b = generate_mips_owned(image.clone(), &options, None).unwrap();
+            assert_eq!(a.levels.len(), b.levels.len());
+            for (la, lb) in a.levels.iter().zip(&b.levels) {
+                assert!(la.data.iter().zip(&lb.data).all(|(x, y)| x.to_bits() == y.to_bits()));
+            }
+            assert!(a.levels[0].data == image.data, "level 0 is the input");
+        }
+    }
 }
