@@ -10,8 +10,9 @@
 //! its nearest chart texel. Values are copied, never averaged, so data maps (normals, AO, masks)
 //! stay valid.
 //!
-//! Deterministic for any thread count (each pass reads only the previous pass). Cost: O(radius ·
-//! W · H), each pass parallel over rows; memory 4 bytes per texel.
+//! Deterministic for any thread count (each pass reads only the previous pass). Cost: one scan of
+//! the image for the chart borders, then O(texels filled) neighbour tests (each pass visits only
+//! the neighbours of the texels the pass before filled); memory 5 bytes per texel.
 
 use crate::image::Image;
 use rayon::prelude::*;
@@ -42,56 +43,72 @@ pub fn dilate(image: &mut Image, covered: &mut [bool], radius: u32) {
 
 /// For each texel: the index of the chart texel whose value it takes (itself when covered),
 /// or `u32::MAX` when it lies more than `radius` texels from every chart.
+///
+/// Pass k only has to look at the empty neighbours of the texels pass k−1 filled (a texel next
+/// to an older one was filled by pass k−1 already), so after one scan for the chart borders
+/// the work is proportional to the dilated band, not to `radius` × the whole image. Within a
+/// pass every candidate reads the state the previous pass left, in index order: the result
+/// does not depend on the order or the thread count.
 pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32) -> Vec<u32> {
     let mut seeds: Vec<u32> =
         covered.iter().enumerate().map(|(i, &c)| if c { i as u32 } else { NONE }).collect();
+    let neighbours = |i: usize| {
+        let (x, y) = ((i % width) as i64, (i / width) as i64);
+        (-1i64..=1).flat_map(move |dy| (-1i64..=1).map(move |dx| (x + dx, y + dy))).filter_map(
+            move |(nx, ny)| {
+                let inside = nx >= 0 && ny >= 0 && nx < width as i64 && ny < height as i64;
+                (inside && (nx, ny) != (x, y)).then(|| ny as usize * width + nx as usize)
+            },
+        )
+    };
+    // Pass 0's frontier: chart texels with an empty neighbour.
+    let mut frontier: Vec<usize> = if radius == 0 {
+        Vec::new()
+    } else {
+        (0..seeds.len())
+            .into_par_iter()
+            .filter(|&i| seeds[i] != NONE && neighbours(i).any(|j| seeds[j] == NONE))
+            .collect()
+    };
+    let mut queued = vec![false; seeds.len()];
     for _ in 0..radius {
-        let prev = seeds.clone();
-        let mut grew = false;
-        let changed: Vec<bool> = seeds
-            .par_chunks_mut(width)
-            .enumerate()
-            .map(|(y, row)| {
-                let mut any = false;
-                for (x, out) in row.iter_mut().enumerate() {
-                    if *out != NONE {
-                        continue;
-                    }
-                    let mut best = (u64::MAX, NONE);
-                    for dy in -1i64..=1 {
-                        for dx in -1i64..=1 {
-                            let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                            if (dx, dy) == (0, 0)
-                                || nx < 0
-                                || ny < 0
-                                || nx >= width as i64
-                                || ny >= height as i64
-                            {
-                                continue;
-                            }
-                            let s = prev[ny as usize * width + nx as usize];
-                            if s == NONE {
-                                continue;
-                            }
-                            let (sx, sy) = ((s as usize % width) as i64, (s as usize / width) as i64);
-                            let d2 = ((sx - x as i64).pow(2) + (sy - y as i64).pow(2)) as u64;
-                            if (d2, s) < best {
-                                best = (d2, s);
-                            }
-                        }
-                    }
-                    if best.1 != NONE {
-                        *out = best.1;
-                        any = true;
-                    }
+        let mut candidates: Vec<usize> = Vec::new();
+        for &f in &frontier {
+            for j in neighbours(f) {
+                if seeds[j] == NONE && !queued[j] {
+                    queued[j] = true;
+                    candidates.push(j);
                 }
-                any
-            })
-            .collect();
-        grew |= changed.iter().any(|&c| c);
-        if !grew {
+            }
+        }
+        if candidates.is_empty() {
             break;
         }
+        candidates.sort_unstable();
+        let chosen: Vec<u32> = candidates
+            .par_iter()
+            .map(|&i| {
+                let (x, y) = ((i % width) as i64, (i / width) as i64);
+                let mut best = (u64::MAX, NONE);
+                for j in neighbours(i) {
+                    let s = seeds[j];
+                    if s == NONE {
+                        continue;
+                    }
+                    let (sx, sy) = ((s as usize % width) as i64, (s as usize / width) as i64);
+                    let d2 = ((sx - x).pow(2) + (sy - y).pow(2)) as u64;
+                    if (d2, s) < best {
+                        best = (d2, s);
+                    }
+                }
+                best.1
+            })
+            .collect();
+        for (&i, &s) in candidates.iter().zip(&chosen) {
+            seeds[i] = s;
+            queued[i] = false;
+        }
+        frontier = candidates;
     }
     seeds
 }
@@ -123,5 +140,58 @@ mod tests {
         cov[6] = true;
         dilate(&mut img, &mut cov, 8);
         assert_eq!(img.data, vec![1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0]);
+    }
+
+    /// The definition, pass by pass over the whole image: every empty texel with a filled
+    /// 8-neighbour takes the nearest of their seeds (ties: the lowest index).
+    fn reference_seeds(covered: &[bool], w: usize, h: usize, radius: u32) -> Vec<u32> {
+        let mut seeds: Vec<u32> =
+            covered.iter().enumerate().map(|(i, &c)| if c { i as u32 } else { NONE }).collect();
+        for _ in 0..radius {
+            let prev = seeds.clone();
+            for y in 0..h as i64 {
+                for x in 0..w as i64 {
+                    let i = y as usize * w + x as usize;
+                    if prev[i] != NONE {
+                        continue;
+                    }
+                    let mut best = (u64::MAX, NONE);
+                    for (dx, dy) in (-1..=1).flat_map(|dy| (-1..=1).map(move |dx| (dx, dy))) {
+                        let (nx, ny) = (x + dx, y + dy);
+                        if (dx, dy) == (0, 0) || nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                            continue;
+                        }
+                        let s = prev[ny as usize * w + nx as usize];
+                        if s != NONE {
+                            let (sx, sy) = ((s as usize % w) as i64, (s as usize / w) as i64);
+                            best = best.min((((sx - x).pow(2) + (sy - y).pow(2)) as u64, s));
+                        }
+                    }
+                    seeds[i] = best.1;
+                }
+            }
+        }
+        seeds
+    }
+
+    #[test]
+    fn frontier_propagation_equals_the_whole_image_definition() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (w, h, density) in [(37, 23, 2u64), (64, 64, 20), (1, 50, 10), (50, 1, 10), (17, 9, 97)] {
+            let covered: Vec<bool> = (0..w * h).map(|_| next() % 100 < density).collect();
+            for radius in [0, 1, 2, 5, 16] {
+                assert_eq!(
+                    nearest_seeds(&covered, w, h, radius),
+                    reference_seeds(&covered, w, h, radius),
+                    "{w}x{h}, {density}% covered, radius {radius}"
+                );
+            }
+        }
     }
 }
