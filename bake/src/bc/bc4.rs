@@ -166,16 +166,33 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
                     try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
                 }
             }
+            // Endpoints may sit inside the range (clamping outliers) or outside it by up to
+            // about one palette step (so interpolants land on the values; small ranges want
+            // integer steps).
             let inset = ((max - min) / 6).clamp(2, 24);
-            for lo in (min - 2)..=(min + inset) {
-                for hi in (max - inset)..=(max + 2) {
+            let outset = ((max - min) / 7 + 3).clamp(3, 16);
+            for lo in (min - outset)..=(min + inset) {
+                for hi in (max - inset)..=(max + outset) {
                     try8(lo, hi, &mut best_err, &mut best);
                 }
             }
-            let c = best;
-            for dl in -1..=1 {
-                for dh in -1..=1 {
-                    try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
+            // Hill-climb from the window's best: least-squares refits and ±1 steps until
+            // neither improves (the optimum can lie outside the window).
+            loop {
+                let before = best_err;
+                let c = best;
+                for dl in -1..=1 {
+                    for dh in -1..=1 {
+                        try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
+                    }
+                }
+                let mut p = [0u8; 16];
+                eval8(v, best.0, best.1, &mut p);
+                if let Some((lo, hi)) = refit(v, &p, 7.0, |_| true) {
+                    try8(lo, hi, &mut best_err, &mut best);
+                }
+                if best_err >= before {
+                    break;
                 }
             }
         }
@@ -184,14 +201,23 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
     eval8(v, best.0, best.1, &mut p);
     let mut out = pack(best.1 as u8, best.0 as u8, &indices8(&p));
 
-    // 6-entry mode: worthwhile when 0 or 255 can be taken by explicit entries.
-    if quality != Quality::Fast || min == 0 || max == 255 {
-        let inner: Vec<i32> = v.iter().map(|&x| x as i32).filter(|&x| x > 12 && x < 243).collect();
-        let (imin, imax) = if inner.is_empty() {
-            (min, max)
-        } else {
-            (*inner.iter().min().unwrap_or(&min), *inner.iter().max().unwrap_or(&max))
-        };
+    // 6-entry mode: worthwhile when 0 or 255 can be taken by explicit entries. `normal` tries
+    // it when the values come within a seventh of their range of 0 or 255 (far from both,
+    // the 8-entry palette is finer over the same span), `best` always.
+    let span = (max - min) / 7;
+    let near_extremes = min - span <= 12 || max + span >= 243;
+    let try6 = match quality {
+        Quality::Fast => min == 0 || max == 255,
+        Quality::Normal => near_extremes,
+        Quality::Best => true,
+    };
+    if try6 {
+        let (imin, imax) = v
+            .iter()
+            .map(|&x| x as i32)
+            .filter(|&x| x > 12 && x < 243)
+            .fold((i32::MAX, i32::MIN), |(a, b), x| (a.min(x), b.max(x)));
+        let (imin, imax) = if imin > imax { (min, max) } else { (imin, imax) };
         let mut idx = [0u8; 16];
         let mut best6 = (f32::INFINITY, imin, imax);
         let r = match quality {
@@ -199,11 +225,35 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
             Quality::Normal => 1,
             Quality::Best => ((imax - imin) / 8).clamp(2, 12),
         };
-        for lo in (imin - 1).max(0)..=(imin + r).min(255) {
-            for hi in (imax - r).max(lo)..=(imax + 1).min(255) {
+        let outset = match quality {
+            Quality::Best => ((imax - imin) / 5 + 3).clamp(3, 16),
+            _ => 1,
+        };
+        for lo in (imin - outset).max(0)..=(imin + r).min(255) {
+            for hi in (imax - r).max(lo)..=(imax + outset).min(255) {
                 let e = eval6(v, lo, hi, &mut idx);
                 if e < best6.0 {
                     best6 = (e, lo, hi);
+                }
+            }
+        }
+        if quality == Quality::Best {
+            loop {
+                let before = best6.0;
+                let c = (best6.1, best6.2);
+                for dl in -1..=1 {
+                    for dh in -1..=1 {
+                        let (lo, hi) = (c.0 + dl, c.1 + dh);
+                        if lo <= hi && lo >= 0 && hi <= 255 {
+                            let e = eval6(v, lo, hi, &mut idx);
+                            if e < best6.0 {
+                                best6 = (e, lo, hi);
+                            }
+                        }
+                    }
+                }
+                if best6.0 >= before {
+                    break;
                 }
             }
         }
