@@ -168,11 +168,13 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
             }
             // Endpoints may sit inside the range (clamping outliers) or outside it by up to
             // about one palette step (so interpolants land on the values; small ranges want
-            // integer steps).
+            // integer steps). Windows wider than 40 are sampled every other value (the climb
+            // below refines).
             let inset = ((max - min) / 6).clamp(2, 24);
-            let outset = ((max - min) / 7 + 3).clamp(3, 16);
-            for lo in (min - outset)..=(min + inset) {
-                for hi in (max - inset)..=(max + outset) {
+            let outset = ((max - min) / 7 + 3).clamp(3, 40);
+            let stride = if inset + outset > 40 { 2 } else { 1 };
+            for lo in ((min - outset)..=(min + inset)).step_by(stride) {
+                for hi in ((max - inset)..=(max + outset)).step_by(stride) {
                     try8(lo, hi, &mut best_err, &mut best);
                 }
             }
@@ -226,11 +228,12 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
             Quality::Best => ((imax - imin) / 8).clamp(2, 12),
         };
         let outset = match quality {
-            Quality::Best => ((imax - imin) / 5 + 3).clamp(3, 16),
+            Quality::Best => ((imax - imin) / 5 + 3).clamp(3, 40),
             _ => 1,
         };
-        for lo in (imin - outset).max(0)..=(imin + r).min(255) {
-            for hi in (imax - r).max(lo)..=(imax + outset).min(255) {
+        let stride = if r + outset > 40 { 2 } else { 1 };
+        for lo in ((imin - outset).max(0)..=(imin + r).min(255)).step_by(stride) {
+            for hi in ((imax - r).max(lo)..=(imax + outset).min(255)).step_by(stride) {
                 let e = eval6(v, lo, hi, &mut idx);
                 if e < best6.0 {
                     best6 = (e, lo, hi);
