@@ -136,7 +136,7 @@ fn fir_chain(src: &[u8], size: u32, filter: MipFilter, mode: &str) -> usize {
             // f32 linear: the same u8 → linear decode and linear → sRGB encode kiln performs.
             let lin: Vec<f32> = src
                 .par_chunks_exact(4)
-                .flat_map(|p| {
+                .flat_map_iter(|p| {
                     [
                         srgb_to_linear(p[0] as f32 / 255.0),
                         srgb_to_linear(p[1] as f32 / 255.0),
@@ -154,7 +154,7 @@ fn fir_chain(src: &[u8], size: u32, filter: MipFilter, mode: &str) -> usize {
                 let out: Vec<u8> = dst
                     .buffer()
                     .par_chunks_exact(16)
-                    .flat_map(|p| {
+                    .flat_map_iter(|p| {
                         let f = |i: usize| f32::from_le_bytes([p[i], p[i + 1], p[i + 2], p[i + 3]]);
                         let e = |v: f32| {
                             kiln_bake::io::image::quantize(linear_to_srgb(v.clamp(0.0, 1.0)), 255.0) as u8
