@@ -24,6 +24,10 @@
 //! - image gamma u8: `image::imageops::resize`, sRGB values, no alpha weighting, one thread.
 //!
 //! Kaiser has no fir/image counterpart; its rows compare against their Lanczos3 (same support).
+//!
+//! Mpix/s and the first ratios are wall time (best of the repetitions); the machine this runs on
+//! is often shared, so the table also gives the best CPU time of each chain (all threads, from
+//! `/proc/self/task/*/schedstat`, Linux only) and its ratio, which other processes disturb less.
 
 use fast_image_resize as fir;
 use kiln_bake::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image};
@@ -61,15 +65,29 @@ fn input(size: u32) -> Vec<u8> {
     out
 }
 
-fn best_of(reps: usize, mut f: impl FnMut() -> usize) -> (f64, usize) {
-    let mut best = f64::INFINITY;
-    let mut check = 0;
+/// Best wall-clock seconds and best CPU seconds (all threads of the process) over `reps` runs.
+fn best_of(reps: usize, mut f: impl FnMut() -> usize) -> (f64, f64) {
+    let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..reps {
-        let t = Instant::now();
-        check = f();
-        best = best.min(t.elapsed().as_secs_f64());
+        let (t, c) = (Instant::now(), cpu_seconds());
+        std::hint::black_box(f());
+        wall = wall.min(t.elapsed().as_secs_f64());
+        cpu = cpu.min(cpu_seconds() - c);
     }
-    (best, check)
+    (wall, cpu)
+}
+
+/// On-CPU seconds of all threads of this process so far (Linux `/proc/self/task/*/schedstat`;
+/// NaN elsewhere). On a loaded machine wall time also counts the time other processes hold the
+/// cores; CPU time counts only the work.
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
+    let ns: u64 = tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()))
+        .sum();
+    ns as f64 * 1e-9
 }
 
 fn kiln_chain(src: &[u8], size: u32, filter: MipFilter) -> usize {
@@ -194,12 +212,12 @@ fn main() {
         level_count(size, size)
     );
     println!();
-    println!("| filter | kiln (linear, alpha-weighted) | fir linear u16 | fir linear f32 | fir gamma u8 | image gamma u8 | kiln / fir linear u16 | kiln / fir linear f32 |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| filter | kiln (linear, alpha-weighted) | fir linear u16 | fir linear f32 | fir gamma u8 | image gamma u8 | kiln / fir linear u16 | kiln / fir linear f32 | kiln / fir linear u16, CPU time | kiln CPU ms | fir linear u16 CPU ms |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     pool.install(|| {
         for filter in MipFilter::ALL {
-            let (tk, _) = best_of(reps, || kiln_chain(&src, size, filter));
-            let (t16, _) = best_of(reps, || fir_chain(&src, size, filter, "u16"));
+            let (tk, ck) = best_of(reps, || kiln_chain(&src, size, filter));
+            let (t16, c16) = best_of(reps, || fir_chain(&src, size, filter, "u16"));
             let (t32, _) = best_of(reps, || fir_chain(&src, size, filter, "f32"));
             let (t8, _) = best_of(reps, || fir_chain(&src, size, filter, "u8"));
             let img = if filter == MipFilter::Lanczos || filter == MipFilter::Kaiser {
@@ -209,7 +227,7 @@ fn main() {
                 "–".to_string()
             };
             println!(
-                "| {filter}{} | {:.0} | {:.0} | {:.0} | {:.0} | {img} | {:.2} | {:.2} |",
+                "| {filter}{} | {:.0} | {:.0} | {:.0} | {:.0} | {img} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} |",
                 if filter == MipFilter::Kaiser { " (peers: Lanczos3)" } else { "" },
                 mpix / tk,
                 mpix / t16,
@@ -217,6 +235,9 @@ fn main() {
                 mpix / t8,
                 t16 / tk,
                 t32 / tk,
+                c16 / ck,
+                ck * 1e3,
+                c16 * 1e3,
             );
         }
     });
