@@ -5,17 +5,10 @@
 use kiln_bake::image::ColorSpace;
 use kiln_bake::io::image::{encode_png, read_image, read_image_bytes, BitDepth};
 use kiln_bake::mip::{generate_mips, MipFilter, MipOptions};
-use std::path::{Path, PathBuf};
 
-fn fixture(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/images").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipping: {} is absent", p.display());
-        None
-    }
-}
+use std::path::Path;
+
+mod support;
 
 fn coverage(data: &[f32], t: f32) -> f32 {
     let a: Vec<f32> = data.iter().skip(3).step_by(4).copied().collect();
@@ -24,7 +17,7 @@ fn coverage(data: &[f32], t: f32) -> f32 {
 
 #[test]
 fn grass_cutout_keeps_coverage_at_every_level() {
-    let Some(path) = fixture("grass_cutout.png") else { return };
+    let Some(path) = support::shared_path("fixtures/images/grass_cutout.png") else { return };
     let (img, _) = read_image(&path, ColorSpace::Srgb).unwrap();
     assert_eq!(img.channels, 4);
     let c0 = coverage(&img.data, 0.5);

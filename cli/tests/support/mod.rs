@@ -4,6 +4,12 @@
 pub mod example_asset;
 pub mod rss;
 
+// The skip-when-../shared-is-absent lookup is kiln-bake's test helper: both crates sit one folder
+// below the workspace root, so the same relative path holds.
+#[path = "../../../bake/tests/support/mod.rs"]
+mod bake_support;
+pub use bake_support::shared_path;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -27,18 +33,6 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join(".git"), "").unwrap();
     dir
-}
-
-/// `<workspace>/../shared/<rel>` (the shared, read-only fixtures and references), or `None`
-/// after printing why the calling test skips, when it is absent (`rel = ""`: the folder itself).
-pub fn shared_path(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared").join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
 }
 
 /// The repository's `fixtures/` folder.
