@@ -132,3 +132,33 @@ fn raster_sliver_barycentrics_reproduce_the_sample_point() {
         );
     }
 }
+
+/// Found by the `raster` fuzz target: UV corners on one line ((−0.247, −0.247), (2, 2),
+/// (0.165, 0.165) at 3×1) round to a fixed-point sliver of positive area; the texel centre on that
+/// line passed every edge test of the unrounded triangle with zero and got the centroid's weights,
+/// a point 0.42 texels away. A triangle thinner than 1e-9 of its longest edge is now measured by
+/// its edges.
+#[test]
+fn raster_collinear_uvs_weigh_the_nearest_point() {
+    use glam::{Vec2, Vec3};
+    let uv = [Vec2::splat(-0.24705875), Vec2::splat(2.0), Vec2::splat(0.16470587)];
+    let mesh = kiln_bake::mesh::Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        uvs: Some(uv.to_vec()),
+        indices: vec![[0, 1, 2]],
+        ..Default::default()
+    };
+    let samples = kiln_bake::raster::rasterize(&mesh, 3, 1, 1).expect("rasterizes");
+    assert!(!samples.is_empty(), "the sliver touches texels");
+    for s in &samples {
+        let b = s.barycentrics;
+        let p = uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2];
+        let off = (p - s.uv) * Vec2::new(3.0, 1.0);
+        assert!(
+            off.abs().max_element() < 1e-3,
+            "({}, {}): weights {b:?} put the point {off:?} texels off",
+            s.x,
+            s.y
+        );
+    }
+}

@@ -433,7 +433,15 @@ fn nearest_point(tri: &RasterTri, p: [i64; 2]) -> (([f64; 3], [f64; 2]), f64) {
     let pf = to_texels(p);
     let [a, b, c] = tri.f;
     let e = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (pf[1] - u[1]) - (v[1] - u[1]) * (pf[0] - u[0]);
-    if e(a, b) >= 0.0 && e(b, c) >= 0.0 && e(c, a) >= 0.0 {
+    // The fixed-point corners have positive area, the unrounded ones need not: collinear UV
+    // corners can round to a sliver. A point on their line passes every edge test with (near)
+    // zero and its weights say nothing, so a triangle thinner than 1e-9 of its longest edge is
+    // measured by its edges, which then lie within that width of every point of it.
+    let area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    let len2 = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]).powi(2) + (v[1] - u[1]).powi(2);
+    let longest2 = len2(a, b).max(len2(b, c)).max(len2(c, a));
+    let thick = area2 > 1e-9 * longest2;
+    if thick && e(a, b) >= 0.0 && e(b, c) >= 0.0 && e(c, a) >= 0.0 {
         return ((weights(tri, pf), pf), 0.0);
     }
     let v = tri.f;
