@@ -520,6 +520,7 @@ fn axis_of(x: &[[f32; 4]], nc: usize) -> ([f32; 4], [f32; 4]) {
 }
 
 /// Dominant eigenvector and eigenvalue of a symmetric matrix (power iteration).
+#[inline(always)]
 fn power_axis(cov: &[[f32; 4]; 4], nc: usize) -> ([f32; 4], f32) {
     let mut v = [0f32; 4];
     // Start from the column with the largest diagonal entry.
@@ -743,15 +744,23 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> f32 
             }
             trace += cov[a][a];
         }
-        let (_, lambda) = power_axis(&cov, 4);
+        // A subset of constant alpha (every opaque block) has an all-zero alpha row: the
+        // eigenvalue of the 3×3 colour part is then the same number, for 9 products a step
+        // instead of 16.
+        let (_, lambda) = if cov[3] == [0.0; 4] { power_axis(&cov, 3) } else { power_axis(&cov, 4) };
         total += (trace - lambda).max(0.0);
     }
     total
 }
 
-/// The `k` partitions (of the first `count`) with the lowest ranking cost.
-fn best_partitions(px: &[[f32; 4]; 16], subsets: usize, count: usize, k: usize) -> Vec<usize> {
-    let mut costs: Vec<(f32, usize)> = (0..count).map(|p| (partition_cost(px, subsets, p), p)).collect();
+/// The ranking cost of each of the first `count` partitions, with its number.
+fn partition_costs(px: &[[f32; 4]; 16], subsets: usize, count: usize) -> Vec<(f32, usize)> {
+    (0..count).map(|p| (partition_cost(px, subsets, p), p)).collect()
+}
+
+/// The `k` partitions of `costs` with the lowest ranking cost (ties: lower number first).
+fn best_partitions(costs: &[(f32, usize)], k: usize) -> Vec<usize> {
+    let mut costs = costs.to_vec();
     costs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     costs.into_iter().take(k).map(|(_, p)| p).collect()
 }
@@ -969,7 +978,7 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     };
     let mut cands: Vec<Candidate> = Vec::new();
     cands.push(fit_partitioned(&x, 6, 0, iters, alpha_penalty));
-    let p2 = if k2 > 0 { best_partitions(&x, 2, 64, k2) } else { Vec::new() };
+    let p2 = if k2 > 0 { best_partitions(&partition_costs(&x, 2, 64), k2) } else { Vec::new() };
     if opaque || quality == Quality::Best {
         for &p in &p2 {
             cands.push(fit_partitioned(&x, 1, p, iters, alpha_penalty));
@@ -978,10 +987,12 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
             }
         }
         if k3 > 0 {
-            for p in best_partitions(&x, 3, 64, k3) {
+            // Mode 0 uses the first 16 of mode 2's 64 three-subset partitions: rank them once.
+            let costs3 = partition_costs(&x, 3, 64);
+            for p in best_partitions(&costs3, k3) {
                 cands.push(fit_partitioned(&x, 2, p, iters, alpha_penalty));
             }
-            for p in best_partitions(&x, 3, 16, k0) {
+            for p in best_partitions(&costs3[..16], k0) {
                 cands.push(fit_partitioned(&x, 0, p, iters, alpha_penalty));
             }
         }
