@@ -259,7 +259,9 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
 // Encoder
 //
 // Per block: candidate (mode, partition, rotation, index selection) combinations are
-// ranked cheaply (partitions by the residual of a principal-axis line fit per subset),
+// ranked cheaply (partitions by an error estimate per subset: the residual off its
+// principal axis plus the snapping of its texels to a palette of the mode's size spread
+// evenly between the extreme projections on that axis),
 // the most promising get a quick fit (principal-axis endpoints, quantization with the
 // best p-bits, index assignment against the exact integer palette, least-squares refits),
 // and the few best are refined by greedy ±1 steps on every stored endpoint field and p-bit.
@@ -325,9 +327,10 @@ fn quantize_channel(spec: &Spec, x: f32, p: u32, c: usize) -> (u32, f32) {
     let max = (1u32 << b) - 1;
     let n = full_bits(spec, c);
     let scale = ((1u32 << n) - 1) as f32 / 255.0;
-    let guess =
-        if spec.pbits == PBits::None { (x * scale).round() } else { ((x * scale - p as f32) / 2.0).round() };
-    let g = guess.clamp(0.0, max as f32) as i32;
+    let guess = if spec.pbits == PBits::None { x * scale } else { (x * scale - p as f32) / 2.0 };
+    // Rounded by truncating the clamped value + 0.5 (the same after the clamp as `round`, which
+    // is a library call on SSE2).
+    let g = (guess + 0.5).clamp(0.0, max as f32) as i32;
     let mut best = (g as u32, f32::INFINITY);
     for q in (g - 1).max(0)..=(g + 1).min(max as i32) {
         let d = decoded(spec, q as u32, p, c) as f32 - x;
@@ -715,13 +718,21 @@ fn fit_separate_alpha(px: &[[f32; 4]; 16], mode: usize, rotation: u32, isel: u32
     Candidate { mode, partition: 0, rotation, isel, fits: vec![cf, af], err }
 }
 
-/// Residual of the best line fit of each subset (principal axis), summed: the ranking cost.
-fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> f32 {
+/// Estimated error of a partition, summed over its subsets, for palettes of 4 and of 8
+/// entries: each subset's residual off its principal axis, plus the error of snapping its
+/// texels' positions along the axis to that many evenly spaced values between the extreme
+/// positions (the palette of unquantized endpoints at the extremes). The second term is what
+/// ranks partitions of collinear texels (gray or two-colour edges, where every line residual
+/// is zero): there the subsets that gather the extreme values and leave few texels between
+/// them win.
+fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> [f32; 2] {
     let mut n = [0f32; 3];
     let mut s1 = [[0f32; 4]; 3];
     let mut s2 = [[[0f32; 4]; 4]; 3];
+    let mut sub = [0usize; 16];
     for (t, p) in px.iter().enumerate() {
         let s = subset_of(subsets, partition, t);
+        sub[t] = s;
         n[s] += 1.0;
         for a in 0..4 {
             s1[s][a] += p[a];
@@ -730,7 +741,9 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> f32 
             }
         }
     }
-    let mut total = 0.0;
+    let mut mean = [[0f32; 4]; 3];
+    let mut axis = [[0f32; 4]; 3];
+    let mut total = [0f32; 2];
     for s in 0..subsets {
         if n[s] == 0.0 {
             continue;
@@ -738,6 +751,7 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> f32 
         let mut cov = [[0f32; 4]; 4];
         let mut trace = 0.0;
         for a in 0..4 {
+            mean[s][a] = s1[s][a] / n[s];
             for b in a..4 {
                 cov[a][b] = s2[s][a][b] - s1[s][a] * s1[s][b] / n[s];
                 cov[b][a] = cov[a][b];
@@ -745,24 +759,60 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> f32 
             trace += cov[a][a];
         }
         // A subset of constant alpha (every opaque block) has an all-zero alpha row: the
-        // eigenvalue of the 3×3 colour part is then the same number, for 9 products a step
+        // eigenvector of the 3×3 colour part is then the same, for 9 products a step
         // instead of 16.
-        let (_, lambda) = if cov[3] == [0.0; 4] { power_axis(&cov, 3) } else { power_axis(&cov, 4) };
-        total += (trace - lambda).max(0.0);
+        let (v, lambda) = if cov[3] == [0.0; 4] { power_axis(&cov, 3) } else { power_axis(&cov, 4) };
+        axis[s] = v;
+        let residual = (trace - lambda).max(0.0);
+        total[0] += residual;
+        total[1] += residual;
+    }
+    let mut proj = [0f32; 16];
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for (t, p) in px.iter().enumerate() {
+        let s = sub[t];
+        let mut d = 0.0;
+        for a in 0..4 {
+            d += (p[a] - mean[s][a]) * axis[s][a];
+        }
+        proj[t] = d;
+        lo[s] = lo[s].min(d);
+        hi[s] = hi[s].max(d);
+    }
+    for (k, levels) in [3.0f32, 7.0].into_iter().enumerate() {
+        let mut step = [0f32; 3];
+        let mut inv = [0f32; 3];
+        for s in 0..subsets {
+            let range = hi[s] - lo[s];
+            if range > 0.0 {
+                step[s] = range / levels;
+                inv[s] = levels / range;
+            }
+        }
+        for t in 0..16 {
+            let s = sub[t];
+            let u = (proj[t] - lo[s]) * inv[s];
+            // u >= 0: rounding by truncation of u + 0.5 (no call to `round` on SSE2).
+            let f = (u - (u + 0.5) as i32 as f32) * step[s];
+            total[k] += f * f;
+        }
     }
     total
 }
 
-/// The ranking cost of each of the first `count` partitions, with its number.
-fn partition_costs(px: &[[f32; 4]; 16], subsets: usize, count: usize) -> Vec<(f32, usize)> {
-    (0..count).map(|p| (partition_cost(px, subsets, p), p)).collect()
+/// The ranking costs of each of the first `count` partitions (for 4- and 8-entry palettes).
+fn partition_costs(px: &[[f32; 4]; 16], subsets: usize, count: usize) -> Vec<[f32; 2]> {
+    (0..count).map(|p| partition_cost(px, subsets, p)).collect()
 }
 
-/// The `k` partitions of `costs` with the lowest ranking cost (ties: lower number first).
-fn best_partitions(costs: &[(f32, usize)], k: usize) -> Vec<usize> {
-    let mut costs = costs.to_vec();
-    costs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    costs.into_iter().take(k).map(|(_, p)| p).collect()
+/// The `k` partitions with the lowest cost for a palette of `entries` (4 or 8) entries
+/// (ties: lower number first).
+fn best_partitions(costs: &[[f32; 2]], entries: usize, k: usize) -> Vec<usize> {
+    let e = (entries == 8) as usize;
+    let mut order: Vec<(f32, usize)> = costs.iter().enumerate().map(|(p, c)| (c[e], p)).collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    order.into_iter().take(k).map(|(_, p)| p).collect()
 }
 
 /// Refines a candidate's fits with [`polish`].
@@ -961,8 +1011,10 @@ fn encode_constant(c: [u8; 4]) -> [u8; 16] {
 /// Fast: mode 6, and mode 1 on its two best-ranked partitions. Normal: modes 6, 5, 1, 3
 /// (and 2, 0) on their best-ranked partitions (4 / 2), modes 4/7 for blocks with alpha,
 /// then the best candidate is polished. Best: every mode, every rotation and index
-/// selection of modes 4/5, the 8–16 best-ranked partitions of each partitioned mode, more
-/// refits, and the three best candidates polished. Constant blocks are exact (mode 5).
+/// selection of modes 4/5, the 12 (two subsets) and 6 (three subsets) best-ranked
+/// partitions of each partitioned mode, more refits, and the three best candidates
+/// polished. Partitions are ranked per mode by `partition_cost` for the mode's palette
+/// size. Constant blocks are exact (mode 5).
 pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     if px.iter().all(|p| *p == px[0]) {
         return encode_constant(px[0]);
@@ -978,27 +1030,31 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     };
     let mut cands: Vec<Candidate> = Vec::new();
     cands.push(fit_partitioned(&x, 6, 0, iters, alpha_penalty));
-    let p2 = if k2 > 0 { best_partitions(&partition_costs(&x, 2, 64), k2) } else { Vec::new() };
+    let costs2 = if k2 > 0 { partition_costs(&x, 2, 64) } else { Vec::new() };
+    // Modes 1 (3-bit indices) and 3, 7 (2-bit) rank the same 64 partitions by their palette size.
+    let (p8, p4) = (best_partitions(&costs2, 8, k2), best_partitions(&costs2, 4, k2));
     if opaque || quality == Quality::Best {
-        for &p in &p2 {
+        for &p in &p8 {
             cands.push(fit_partitioned(&x, 1, p, iters, alpha_penalty));
-            if quality != Quality::Fast {
+        }
+        if quality != Quality::Fast {
+            for &p in &p4 {
                 cands.push(fit_partitioned(&x, 3, p, iters, alpha_penalty));
             }
         }
         if k3 > 0 {
             // Mode 0 uses the first 16 of mode 2's 64 three-subset partitions: rank them once.
             let costs3 = partition_costs(&x, 3, 64);
-            for p in best_partitions(&costs3, k3) {
+            for p in best_partitions(&costs3, 4, k3) {
                 cands.push(fit_partitioned(&x, 2, p, iters, alpha_penalty));
             }
-            for p in best_partitions(&costs3[..16], k0) {
+            for p in best_partitions(&costs3[..16], 8, k0) {
                 cands.push(fit_partitioned(&x, 0, p, iters, alpha_penalty));
             }
         }
     }
     if !opaque {
-        for &p in &p2 {
+        for &p in &p4 {
             cands.push(fit_partitioned(&x, 7, p, iters, alpha_penalty));
         }
     }
@@ -1080,6 +1136,75 @@ mod tests {
             }
         }
         assert!(totals[2] <= totals[1] && totals[1] <= totals[0], "{totals:?}");
+    }
+
+    /// Anti-aliased edges of a shape on a flat background, as in the cut-out images (horse,
+    /// logo): a straight edge through the block, coverage by 8×8 supersampling, mixing two
+    /// colours (gray 0/255 or two saturated colours); opaque, or with alpha following coverage.
+    fn edge_blocks() -> Vec<[[u8; 4]; 16]> {
+        let pairs = [
+            ([0u8, 0, 0], [255u8, 255, 255]),
+            ([20, 40, 200], [250, 240, 10]),
+            ([255, 255, 255], [90, 90, 90]),
+        ];
+        let mut out = Vec::new();
+        for k in 0..48 {
+            let angle = k as f32 * 0.41;
+            let (nx, ny) = (angle.cos(), angle.sin());
+            let offset = ((k * 7) % 11) as f32 / 11.0 * 2.4 - 1.2;
+            let (a, b) = pairs[k % 3];
+            let alpha = k % 4 == 3;
+            out.push(std::array::from_fn(|t| {
+                let (x0, y0) = ((t % 4) as f32 - 1.5, (t / 4) as f32 - 1.5);
+                let mut inside = 0;
+                for sy in 0..8 {
+                    for sx in 0..8 {
+                        let (x, y) = (x0 + (sx as f32 + 0.5) / 8.0 - 0.5, y0 + (sy as f32 + 0.5) / 8.0 - 0.5);
+                        inside += (x * nx + y * ny < offset) as u32;
+                    }
+                }
+                let c = inside as f32 / 64.0;
+                let mix = |i: usize| (a[i] as f32 * c + b[i] as f32 * (1.0 - c)).round() as u8;
+                [mix(0), mix(1), mix(2), if alpha { (255.0 * c).round() as u8 } else { 255 }]
+            }));
+        }
+        out
+    }
+
+    /// Regression: partitions used to be ranked by their line-fit residual alone, which is zero
+    /// for every partition of collinear texels (anti-aliased gray edges), so modes 0–3 got
+    /// arbitrary partitions and kiln fell back on mode 6: horse was 2.4 dB below ISPC slow.
+    /// Each quality must now come close to the best of every mode-1 and mode-3 partition
+    /// (and mode 6) fitted one by one.
+    #[test]
+    fn edge_blocks_find_the_partitions_an_exhaustive_search_finds() {
+        let blocks = edge_blocks();
+        let mut exhaustive = 0u64;
+        let mut totals = [0u64; 3];
+        for px in &blocks {
+            let x: [[f32; 4]; 16] = px.map(|p| p.map(|v| v as f32));
+            let opaque = px.iter().all(|p| p[3] == 255);
+            let penalty: f32 = x.iter().map(|p| (255.0 - p[3]).powi(2)).sum();
+            let mut best = block_error(px, &pack(&fit_partitioned(&x, 6, 0, 2, penalty)));
+            for mode in [1, 3, 7] {
+                if (mode == 7) == opaque {
+                    continue;
+                }
+                for p in 0..64 {
+                    best = best.min(block_error(px, &pack(&fit_partitioned(&x, mode, p, 2, penalty))));
+                }
+            }
+            exhaustive += best as u64;
+            for (qi, q) in [Quality::Fast, Quality::Normal, Quality::Best].into_iter().enumerate() {
+                totals[qi] += block_error(px, &encode_block(px, q)) as u64;
+            }
+        }
+        // Measured: fast 1.23, normal 0.86, best 0.85 of the exhaustive figure (ranked by the
+        // line residual alone: 1.90, 1.45, 1.13).
+        assert!(totals[0] * 10 <= exhaustive * 14, "fast {} vs exhaustive {exhaustive}", totals[0]);
+        assert!(totals[1] * 100 <= exhaustive * 95, "normal {} vs exhaustive {exhaustive}", totals[1]);
+        assert!(totals[2] * 100 <= exhaustive * 95, "best {} vs exhaustive {exhaustive}", totals[2]);
+        assert!(totals[2] <= totals[1], "best {} vs normal {}", totals[2], totals[1]);
     }
 
     #[test]

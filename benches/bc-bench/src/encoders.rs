@@ -30,7 +30,7 @@ impl Bc7Profile {
     pub const ALL: [Bc7Profile; 5] =
         [Bc7Profile::UltraFast, Bc7Profile::VeryFast, Bc7Profile::Fast, Bc7Profile::Basic, Bc7Profile::Slow];
 
-    fn name(self) -> &'static str {
+    pub fn name(self) -> &'static str {
         match self {
             Bc7Profile::UltraFast => "ultrafast",
             Bc7Profile::VeryFast => "veryfast",

@@ -22,11 +22,13 @@
 //! have used `--budget` seconds takes no more (kiln's BC7 best gets one sample). The 1-minute
 //! load average is recorded per image.
 
+mod blocks;
 mod encoders;
 mod quality;
 mod render;
 
-use encoders::{Encoder, Input};
+use encoders::{Bc7Profile, Encoder, Input};
+use kiln_bake::bc::Quality;
 use kiln_bake::texture::TextureFormat;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -120,7 +122,7 @@ fn usage() -> ! {
     eprintln!(
         "usage: bc-bench run [--formats bc1,bc3,bc4,bc5,bc7] [--images a,b] [--only crate[:profile],..] \
          [--skip crate[:profile],..] [--threads 1,2] [--runs 3] [--budget 2.0] [--min-sample 0.05] \
-         [--json out.json]\n       bc-bench render [--md out.md] [--svg out.svg] RUN.json..."
+         [--json out.json]\n       bc-bench blocks --image NAME [--quality best] [--against slow] [--top 8] [--dump kiln.bin]\n       bc-bench dump --format F --image NAME --quality Q OUT.bin\n       bc-bench render [--md out.md] [--svg out.svg] RUN.json..."
     );
     std::process::exit(2)
 }
@@ -182,8 +184,57 @@ fn main() {
                 std::fs::write(&p, render::svg(&runs)).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             }
         }
+        Some("blocks") => blocks_cmd(&args[1..]),
+        Some("dump") => dump_cmd(&args[1..]),
         _ => usage(),
     }
+}
+
+/// `blocks --image NAME [--quality best] [--against slow] [--top 8] [--dump kiln.bin]`: see [`blocks`].
+fn blocks_cmd(args: &[String]) {
+    let (mut image, mut quality, mut profile, mut top, mut dump) =
+        (None, Quality::Best, Bc7Profile::Slow, 8, None);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let v = it.next().unwrap_or_else(|| usage());
+        match a.as_str() {
+            "--image" => image = Some(v.clone()),
+            "--quality" => quality = Quality::from_name(v).unwrap_or_else(|| usage()),
+            "--against" => {
+                profile = *Bc7Profile::ALL.iter().find(|p| p.name() == v).unwrap_or_else(|| usage())
+            }
+            "--top" => top = v.parse().unwrap_or_else(|_| usage()),
+            "--dump" => dump = Some(PathBuf::from(v)),
+            _ => usage(),
+        }
+    }
+    let name = image.unwrap_or_else(|| usage());
+    let path = find_image(&name).unwrap_or_else(|| panic!("{name}.png not found"));
+    let (rgba, w, h, has_alpha, _) = load(&path);
+    blocks::compare(&Input::new(rgba, w, h, has_alpha), quality, profile, top, dump.as_deref());
+}
+
+/// `dump --format F --image NAME --quality Q OUT`: kiln's blocks of one image, as written by
+/// the `run` encoders (to check that a change leaves the output byte-identical).
+fn dump_cmd(args: &[String]) {
+    let (mut format, mut image, mut quality, mut out) = (TextureFormat::Bc7, None, Quality::Normal, None);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--format" => format = parse_format(it.next().unwrap_or_else(|| usage())),
+            "--image" => image = it.next().cloned(),
+            "--quality" => quality = it.next().and_then(|q| Quality::from_name(q)).unwrap_or_else(|| usage()),
+            _ => out = Some(PathBuf::from(a)),
+        }
+    }
+    let (Some(name), Some(out)) = (image, out) else { usage() };
+    let path = find_image(&name).unwrap_or_else(|| panic!("{name}.png not found"));
+    let (mut rgba, w, h, has_alpha, _) = load(&path);
+    if format == TextureFormat::Bc1 {
+        rgba.chunks_exact_mut(4).for_each(|p| p[3] = 255);
+    }
+    let blocks = Encoder::Kiln(quality).encode(format, &Input::new(rgba, w, h, has_alpha));
+    std::fs::write(&out, blocks).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
 }
 
 fn parse_run(args: &[String]) -> RunArgs {
