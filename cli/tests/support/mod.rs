@@ -8,6 +8,7 @@ pub mod rss;
 // below the workspace root, so the same relative path holds.
 #[path = "../../../bake/tests/support/mod.rs"]
 mod bake_support;
+#[allow(unused_imports)] // not every test binary that includes this module looks into ../shared
 pub use bake_support::shared_path;
 
 use std::path::{Path, PathBuf};
