@@ -22,6 +22,6 @@ pub mod texture;
 pub mod weld;
 
 pub use error::{Error, Result};
-pub use image::{ColorSpace, Image};
+pub use image::{ColorSpace, Image, Image8};
 pub use mesh::Mesh;
 pub use texture::{Texture, TextureFormat};

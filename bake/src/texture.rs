@@ -12,7 +12,7 @@
 //! bytes / extension.
 
 use crate::error::{Error, Result};
-use crate::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image};
+use crate::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image, Image8};
 use std::path::Path;
 
 /// Pixel formats kiln reads and writes in DDS and KTX2 files.
@@ -257,6 +257,47 @@ impl Texture {
                 )));
             }
             levels.push(pack_level(img, format));
+        }
+        let tex = Texture { format, srgb, width: first.width, height: first.height, levels };
+        tex.validate().map_err(Error::Invalid)?;
+        Ok(tex)
+    }
+
+    /// [`Texture::from_images`] of 8-bit levels: the same texture as from their float images
+    /// (`Image8::to_float`), the codes copied instead of re-quantised.
+    pub fn from_images8(images: &[Image8], format: TextureFormat) -> Result<Texture> {
+        if format.is_block_compressed() || format == TextureFormat::Rgba32F {
+            let floats: Vec<Image> = images.iter().map(Image8::to_float).collect();
+            return Texture::from_images(&floats, format);
+        }
+        let first = images.first().ok_or_else(|| Error::Invalid("no image levels given".into()))?;
+        let srgb = first.color_space == ColorSpace::Srgb;
+        let mut levels = Vec::with_capacity(images.len());
+        for (i, img) in images.iter().enumerate() {
+            let (w, h) = level_dims(first.width, first.height, i);
+            if (img.width, img.height) != (w, h) {
+                return Err(Error::Invalid(format!(
+                    "image level {i} is {}x{}, a {}x{} chain needs {w}x{h}",
+                    img.width, img.height, first.width, first.height
+                )));
+            }
+            if img.color_space != first.color_space {
+                return Err(Error::Invalid(format!("image level {i} has another colour space than level 0")));
+            }
+            let c = img.channels as usize;
+            if !(1..=4).contains(&c) || img.data.len() != w as usize * h as usize * c {
+                return Err(Error::Invalid(format!(
+                    "image level {i} has {c} channels or a wrong data length"
+                )));
+            }
+            let packed: Vec<u8> = match format {
+                TextureFormat::R8 => img.data.iter().step_by(c).copied().collect(),
+                TextureFormat::Rg8 => {
+                    img.data.chunks_exact(c).flat_map(|p| [p[0], p[1.min(c - 1)]]).collect()
+                }
+                _ => crate::bc::rgba8_from_image8(img),
+            };
+            levels.push(packed);
         }
         let tex = Texture { format, srgb, width: first.width, height: first.height, levels };
         tex.validate().map_err(Error::Invalid)?;

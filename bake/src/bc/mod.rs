@@ -23,7 +23,7 @@ pub mod bc7;
 pub mod palette;
 
 use crate::error::{Error, Result};
-use crate::image::{ColorSpace, Image};
+use crate::image::{ColorSpace, Image, Image8};
 use crate::texture::{Texture, TextureFormat};
 use rayon::prelude::*;
 
@@ -196,6 +196,22 @@ pub fn rgba8_from_image(img: &Image) -> Result<Vec<u8>> {
         out.extend_from_slice(&px);
     }
     Ok(out)
+}
+
+/// [`rgba8_from_image`] of an 8-bit image (the same bytes as from its float image): gray → R, G,
+/// B; gray+alpha → gray, A; missing alpha 255.
+pub fn rgba8_from_image8(img: &Image8) -> Vec<u8> {
+    let c = (img.channels as usize).max(1);
+    let mut out = Vec::with_capacity(img.data.len() / c * 4);
+    for p in img.data.chunks_exact(c) {
+        out.extend_from_slice(&match c {
+            1 => [p[0], p[0], p[0], 255],
+            2 => [p[0], p[0], p[0], p[1]],
+            3 => [p[0], p[1], p[2], 255],
+            _ => [p[0], p[1], p[2], p[3]],
+        });
+    }
+    out
 }
 
 /// Compresses image levels (level 0 first, each half the previous, as from `mip`) into a

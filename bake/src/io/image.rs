@@ -7,8 +7,43 @@
 //! `v / (2^bits - 1)`; writing rounds to nearest and clamps.
 
 use crate::error::{Error, Result};
-use crate::image::{ColorSpace, Image};
+use crate::image::{ColorSpace, Image, Image8};
 use std::path::Path;
+
+/// The texels of an image file: as stored for 8-bit PNG and JPEG, as floats otherwise.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Pixels {
+    /// An 8-bit PNG or JPEG, codes as stored.
+    Eight(Image8),
+    /// A 16-bit PNG or an EXR.
+    Float(Image),
+}
+
+impl Pixels {
+    /// `(width, height, channels)`.
+    pub fn dims(&self) -> (u32, u32, u32) {
+        match self {
+            Pixels::Eight(i) => (i.width, i.height, i.channels),
+            Pixels::Float(i) => (i.width, i.height, i.channels),
+        }
+    }
+
+    /// Relabels the colour channels as `space` (the data is unchanged).
+    pub fn set_color_space(&mut self, space: ColorSpace) {
+        match self {
+            Pixels::Eight(i) => i.color_space = space,
+            Pixels::Float(i) => i.color_space = space,
+        }
+    }
+
+    /// The float image (`k / 255` for 8-bit codes, the same values [`read_image`] gives).
+    pub fn into_float(self) -> Image {
+        match self {
+            Pixels::Eight(i) => i.to_float(),
+            Pixels::Float(i) => i,
+        }
+    }
+}
 
 /// Largest image kiln reads or writes, in texels (a 16k × 16k texture).
 pub const MAX_TEXELS: u64 = 1 << 28;
@@ -54,12 +89,24 @@ pub fn read_image(path: &Path, space: ColorSpace) -> Result<(Image, ImageFileInf
 /// [`read_image`] from bytes already in memory; `path` is only used in messages and for the
 /// extension.
 pub fn read_image_bytes(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Image, ImageFileInfo)> {
+    read_pixels_bytes(path, bytes, space).map(|(p, info)| (p.into_float(), info))
+}
+
+/// [`read_image`] keeping 8-bit files as their codes ([`Pixels::Eight`]), for the paths that
+/// have an 8-bit pipeline (the mip chain's [`crate::mip::generate_mips8`]).
+pub fn read_pixels(path: &Path, space: ColorSpace) -> Result<(Pixels, ImageFileInfo)> {
+    let bytes = super::read_file(path)?;
+    read_pixels_bytes(path, &bytes, space)
+}
+
+/// [`read_pixels`] from bytes already in memory.
+pub fn read_pixels_bytes(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Pixels, ImageFileInfo)> {
     if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
         read_png(path, bytes, space)
     } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
         read_jpeg(path, bytes, space)
     } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
-        read_exr(path, bytes)
+        read_exr(path, bytes).map(|(i, info)| (Pixels::Float(i), info))
     } else {
         let ext = extension(path);
         Err(Error::format(
@@ -80,7 +127,7 @@ pub fn read_image_bytes(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<
 pub fn read_image_info(path: &Path) -> Result<ImageFileInfo> {
     // Decoding is cheap next to what kiln does with images; one code path keeps the answers
     // consistent with `read_image`.
-    read_image(path, ColorSpace::Linear).map(|(_, info)| info)
+    read_pixels(path, ColorSpace::Linear).map(|(_, info)| info)
 }
 
 fn check_size(path: &Path, width: u32, height: u32) -> Result<()> {
@@ -96,7 +143,7 @@ fn check_size(path: &Path, width: u32, height: u32) -> Result<()> {
     Ok(())
 }
 
-fn read_png(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Image, ImageFileInfo)> {
+fn read_png(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Pixels, ImageFileInfo)> {
     let bad = |e: png::DecodingError| Error::format(path, format!("invalid PNG: {e}"));
     let mut decoder = png::Decoder::new_with_limits(
         std::io::Cursor::new(bytes),
@@ -127,26 +174,34 @@ fn read_png(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Image, Imag
     let size = reader.output_buffer_size().ok_or_else(|| Error::format(path, "PNG image is too large"))?;
     let mut buf = vec![0u8; size];
     let frame = reader.next_frame(&mut buf).map_err(bad)?;
-    let data: Vec<f32> = match depth {
-        png::BitDepth::Sixteen => buf[..frame.buffer_size()]
-            .chunks_exact(2)
-            .map(|c| u16::from_be_bytes([c[0], c[1]]) as f32 / 65535.0)
-            .collect(),
-        png::BitDepth::Eight => buf[..frame.buffer_size()].iter().map(|&v| v as f32 / 255.0).collect(),
+    buf.truncate(frame.buffer_size());
+    let samples = width as usize * height as usize * channels as usize;
+    let pixels = match depth {
+        png::BitDepth::Sixteen => {
+            let data: Vec<f32> =
+                buf.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]]) as f32 / 65535.0).collect();
+            Pixels::Float(Image { width, height, channels, color_space: space, data })
+        }
+        png::BitDepth::Eight => {
+            Pixels::Eight(Image8 { width, height, channels, color_space: space, data: buf })
+        }
         d => return Err(Error::format(path, format!("unsupported PNG bit depth {d:?} after expansion"))),
     };
     let bit_depth = if depth == png::BitDepth::Sixteen { 16 } else { 8 };
     // Rows may be padded for sub-byte depths; EXPAND makes them whole bytes, so the frame is
     // exactly width * height * channels samples.
-    if data.len() != width as usize * height as usize * channels as usize {
+    let len = match &pixels {
+        Pixels::Eight(i) => i.data.len(),
+        Pixels::Float(i) => i.data.len(),
+    };
+    if len != samples {
         return Err(Error::format(path, "PNG frame size does not match its header"));
     }
-    let image = Image { width, height, channels, color_space: space, data };
     let info = ImageFileInfo { format: "png", width, height, channels, bit_depth, declared_space };
-    Ok((image, info))
+    Ok((pixels, info))
 }
 
-fn read_jpeg(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Image, ImageFileInfo)> {
+fn read_jpeg(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Pixels, ImageFileInfo)> {
     use image::ImageDecoder;
     let decoder = image::codecs::jpeg::JpegDecoder::new(std::io::Cursor::new(bytes))
         .map_err(|e| Error::format(path, format!("invalid JPEG: {e}")))?;
@@ -154,13 +209,11 @@ fn read_jpeg(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Image, Ima
     check_size(path, width, height)?;
     let dynamic = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| Error::format(path, format!("invalid JPEG: {e}")))?;
-    let (channels, data): (u32, Vec<f32>) = match dynamic {
-        image::DynamicImage::ImageLuma8(img) => {
-            (1, img.into_raw().iter().map(|&v| v as f32 / 255.0).collect())
-        }
-        other => (3, other.to_rgb8().into_raw().iter().map(|&v| v as f32 / 255.0).collect()),
+    let (channels, data): (u32, Vec<u8>) = match dynamic {
+        image::DynamicImage::ImageLuma8(img) => (1, img.into_raw()),
+        other => (3, other.to_rgb8().into_raw()),
     };
-    let image = Image { width, height, channels, color_space: space, data };
+    let image = Pixels::Eight(Image8 { width, height, channels, color_space: space, data });
     let info = ImageFileInfo {
         format: "jpeg",
         width,
@@ -245,7 +298,30 @@ fn read_exr(path: &Path, bytes: &[u8]) -> Result<(Image, ImageFileInfo)> {
 /// Encodes an image as PNG bytes (1–4 channels, 8 or 16 bits). Values are clamped to [0,1] and
 /// rounded; an sRGB image gets an `sRGB` chunk, a linear one `gAMA = 1.0`.
 pub fn encode_png(image: &Image, depth: BitDepth) -> Result<Vec<u8>> {
-    let color = match image.channels {
+    let bytes: Vec<u8> = match depth {
+        BitDepth::Eight => image.data.iter().map(|&v| quantize(v, 255.0) as u8).collect(),
+        BitDepth::Sixteen => {
+            image.data.iter().flat_map(|&v| (quantize(v, 65535.0) as u16).to_be_bytes()).collect()
+        }
+    };
+    png_bytes(image.width, image.height, image.channels, image.color_space, depth, &bytes)
+}
+
+/// [`encode_png`] of an 8-bit image (8 bits, the codes as they are): the same bytes as
+/// `encode_png(&image.to_float(), BitDepth::Eight)`.
+pub fn encode_png8(image: &Image8) -> Result<Vec<u8>> {
+    png_bytes(image.width, image.height, image.channels, image.color_space, BitDepth::Eight, &image.data)
+}
+
+fn png_bytes(
+    width: u32,
+    height: u32,
+    channels: u32,
+    space: ColorSpace,
+    depth: BitDepth,
+    bytes: &[u8],
+) -> Result<Vec<u8>> {
+    let color = match channels {
         1 => png::ColorType::Grayscale,
         2 => png::ColorType::GrayscaleAlpha,
         3 => png::ColorType::Rgb,
@@ -254,22 +330,16 @@ pub fn encode_png(image: &Image, depth: BitDepth) -> Result<Vec<u8>> {
     };
     let mut out = Vec::new();
     {
-        let mut enc = png::Encoder::new(&mut out, image.width, image.height);
+        let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(color);
         enc.set_depth(if depth == BitDepth::Sixteen { png::BitDepth::Sixteen } else { png::BitDepth::Eight });
         enc.set_compression(png::Compression::Fast);
-        match image.color_space {
+        match space {
             ColorSpace::Srgb => enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual),
             ColorSpace::Linear => enc.set_source_gamma(png::ScaledFloat::new(1.0)),
         }
         let mut w = enc.write_header().map_err(|e| Error::Invalid(format!("PNG encoding failed: {e}")))?;
-        let bytes: Vec<u8> = match depth {
-            BitDepth::Eight => image.data.iter().map(|&v| quantize(v, 255.0) as u8).collect(),
-            BitDepth::Sixteen => {
-                image.data.iter().flat_map(|&v| (quantize(v, 65535.0) as u16).to_be_bytes()).collect()
-            }
-        };
-        w.write_image_data(&bytes).map_err(|e| Error::Invalid(format!("PNG encoding failed: {e}")))?;
+        w.write_image_data(bytes).map_err(|e| Error::Invalid(format!("PNG encoding failed: {e}")))?;
         w.finish().map_err(|e| Error::Invalid(format!("PNG encoding failed: {e}")))?;
     }
     Ok(out)

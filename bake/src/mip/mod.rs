@@ -21,15 +21,21 @@
 //!
 //! Level 0 of the output is the input unchanged (apart from the optional length in alpha).
 //!
+//! **8-bit entry.** [`generate_mips8`] takes the 8-bit texels of a PNG/JPEG as they are and
+//! gives 8-bit levels: the same bytes as this float chain quantised to 8 bits, without the float
+//! copy of level 0 or of the output levels (level 1 decodes the codes by table while it filters).
+//!
 //! **Cost.** About `(4/3)·N·T` multiply-adds per channel for an `N`-texel image (`T` taps per
 //! output texel: 2 for the box, 12 for Kaiser/Lanczos3, 8 for Mitchell), rows in parallel with
 //! rayon; outputs are byte-identical on any thread count.
 
 pub mod coverage;
+mod eight;
 pub mod filter;
 pub mod resample;
 pub mod srgb;
 
+pub use eight::{generate_mips8, MipChain8};
 pub use filter::{AxisTaps, MipFilter, TapRuns, WrapMode};
 
 use crate::error::{Error, Result};
@@ -520,8 +526,7 @@ fn color_output(
     let encoder = srgb::Encoder::new();
     let decoder = srgb::Decoder::new();
     let encode = |v: f32| if srgb { encoder.encode(v) } else { v.max(0.0) };
-    let mut data = vec![0f32; work.len()];
-    data.par_chunks_mut(wu * wc).enumerate().for_each(|(y, out)| {
+    let data = resample::par_rows(h as usize, wu * wc, |y, out| {
         for (x, (o, t)) in
             out.chunks_exact_mut(wc).zip(work[y * wu * wc..(y + 1) * wu * wc].chunks_exact(wc)).enumerate()
         {

@@ -74,7 +74,11 @@ pub(crate) fn downsample_with(
     let dst_w = horizontal.dst;
     let dst_h = vertical.dst;
     let row_len = src_w * channels;
-    let mut out = vec![0f32; dst_w * dst_h * channels];
+    let out_row_len = dst_w * channels;
+    let total = out_row_len * dst_h;
+    assert!(out_row_len > 0, "an output row has no floats");
+    // Written once, by the row kernels: no zero-fill pass over the new level.
+    let mut out: Vec<f32> = Vec::with_capacity(total);
     let plan = RowPlan::new(horizontal, channels);
     // Bands of consecutive output rows, one task each: a band reuses its source rows from one
     // output row to the next (an on-demand row is made once per band, plus the taps shared with
@@ -82,29 +86,72 @@ pub(crate) fn downsample_with(
     // change any value, only which task computes it.
     let min_rows = (65_536 / (row_len.max(1) * 4)).max(1);
     let band_rows = dst_h.div_ceil(4 * rayon::current_num_threads()).max(min_rows);
-    let out_row_len = dst_w * channels;
-    out.par_chunks_mut(band_rows * out_row_len).enumerate().for_each(|(band, out_rows)| {
-        let mut bufs = Buffers::new(&plan);
-        let mut cache = RowCache::new(vertical.taps + 2, row_len);
-        for (i, out_row) in out_rows.chunks_exact_mut(out_row_len).enumerate() {
-            let y = band * band_rows + i;
-            let first = vertical.first[y] as usize;
-            let needed: Vec<usize> = (0..vertical.taps).map(|k| vertical.source(first + k)).collect();
-            let rows: Vec<&[f32]> = match src {
-                Source::Image(img) => needed.iter().map(|&r| &img[r * row_len..(r + 1) * row_len]).collect(),
-                Source::Rows(fill) => cache.rows(&needed, fill),
-            };
-            let job = RowJob { plan: &plan, rows: &rows, weights: vertical.weights(y), out: out_row };
-            #[cfg(target_arch = "x86_64")]
-            if wide {
-                // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`).
-                unsafe { row_avx2(job, &mut bufs) };
-                continue;
+    out.spare_capacity_mut()[..total].par_chunks_mut(band_rows * out_row_len).enumerate().for_each(
+        |(band, out_rows)| {
+            let mut bufs = Buffers::new(&plan);
+            let mut cache = RowCache::new(vertical.taps + 2, row_len);
+            for (i, out_row) in out_rows.chunks_exact_mut(out_row_len).enumerate() {
+                let y = band * band_rows + i;
+                let first = vertical.first[y] as usize;
+                let needed: Vec<usize> = (0..vertical.taps).map(|k| vertical.source(first + k)).collect();
+                let rows: Vec<&[f32]> = match src {
+                    Source::Image(img) => {
+                        needed.iter().map(|&r| &img[r * row_len..(r + 1) * row_len]).collect()
+                    }
+                    Source::Rows(fill) => cache.rows(&needed, fill),
+                };
+                let job = RowJob { plan: &plan, rows: &rows, weights: vertical.weights(y) };
+                #[cfg(target_arch = "x86_64")]
+                if wide {
+                    // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`).
+                    unsafe { row_avx2(job, &mut bufs) };
+                } else {
+                    row_portable(job, &mut bufs);
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                {
+                    let _ = wide;
+                    row_portable(job, &mut bufs);
+                }
+                for (o, &v) in out_row.iter_mut().zip(&bufs.out[..out_row_len]) {
+                    o.write(v);
+                }
             }
-            let _ = wide;
-            row_portable(job, &mut bufs);
+        },
+    );
+    // SAFETY: the bands are consecutive whole rows covering `0..total` (`par_chunks_mut` of a
+    // multiple of `out_row_len`, then `chunks_exact_mut(out_row_len)`), and every row's
+    // `out_row_len` floats were written just above.
+    unsafe { out.set_len(total) };
+    out
+}
+
+/// A new `rows × row_len` buffer whose row `y` is made by `fill(y, row)` on the pool's threads
+/// (bands of rows per task; `fill` writes into a scratch row, which is then copied out), with no
+/// zero-fill pass over the new buffer. The result does not depend on the thread count.
+pub(crate) fn par_rows<T: Copy + Default + Send + Sync>(
+    rows: usize,
+    row_len: usize,
+    fill: impl Fn(usize, &mut [T]) + Sync,
+) -> Vec<T> {
+    let total = rows * row_len;
+    let mut out = Vec::with_capacity(total);
+    if total == 0 {
+        return out;
+    }
+    let band = rows.div_ceil(4 * rayon::current_num_threads()).max((16_384 / row_len).max(1));
+    out.spare_capacity_mut()[..total].par_chunks_mut(band * row_len).enumerate().for_each(|(b, chunk)| {
+        let mut scratch = vec![T::default(); row_len];
+        for (i, dst) in chunk.chunks_exact_mut(row_len).enumerate() {
+            fill(b * band + i, &mut scratch);
+            for (d, &v) in dst.iter_mut().zip(&scratch) {
+                d.write(v);
+            }
         }
     });
+    // SAFETY: the chunks are whole rows covering `0..total` (`par_chunks_mut` of a multiple of
+    // `row_len`, then `chunks_exact_mut(row_len)`), and every value of every row was written.
+    unsafe { out.set_len(total) };
     out
 }
 
@@ -219,13 +266,12 @@ impl Buffers {
     }
 }
 
-/// One output row's inputs.
+/// One output row's inputs (the row is made in `Buffers::out`).
 struct RowJob<'a> {
     plan: &'a RowPlan<'a>,
     /// The source rows of the vertical taps, in tap order.
     rows: &'a [&'a [f32]],
     weights: &'a [f32],
-    out: &'a mut [f32],
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -240,7 +286,7 @@ fn row_portable(job: RowJob, bufs: &mut Buffers) {
 
 #[inline(always)]
 fn row_body(job: RowJob, bufs: &mut Buffers) {
-    let RowJob { plan, rows, weights, out } = job;
+    let RowJob { plan, rows, weights } = job;
     let (h, c) = (plan.h, plan.c);
     let row_len = h.src * c;
     vertical_sum(rows, weights, &mut bufs.padded[h.pad * c..h.pad * c + row_len]);
@@ -255,8 +301,8 @@ fn row_body(job: RowJob, bufs: &mut Buffers) {
         let first = h.first[0] as usize;
         split_even_odd(&bufs.padded[first * c..], c, &mut bufs.even, &mut bufs.odd);
         stencil_halving(&bufs.even, &bufs.odd, h.weights(0), c, &mut bufs.out);
-        out.copy_from_slice(&bufs.out[..n]);
     } else {
+        let out = &mut bufs.out[..n];
         match c {
             1 => runs::<1>(&bufs.padded, h, out),
             2 => runs::<2>(&bufs.padded, h, out),

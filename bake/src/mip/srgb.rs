@@ -26,6 +26,12 @@ fn decode_table() -> &'static ([f32; 256], [f32; 256]) {
     })
 }
 
+/// The value of every 8-bit code (`k / 255`, as the image readers compute it) and its linear
+/// light ([`srgb_to_linear`] of it): what [`Decoder::decode`] returns for those values.
+pub(crate) fn code_tables() -> &'static ([f32; 256], [f32; 256]) {
+    decode_table()
+}
+
 /// A decoder holding its table (fetch once per image, then call [`Decoder::decode`]).
 #[derive(Clone, Copy)]
 pub struct Decoder {
