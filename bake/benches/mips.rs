@@ -5,17 +5,19 @@
 //! ```sh
 //! cargo bench -p kiln-bake --bench mips                  # 2048² image, 2 threads, best of 5
 //! cargo bench -p kiln-bake --bench mips -- 4096 2 5      # size, threads, repetitions
+//! cargo bench -p kiln-bake --bench mips -- 2048 2 5 lanczos   # one filter only
 //! ```
 //!
-//! Mpix/s counts level-0 megapixels per second of the whole chain, 8-bit in → 8-bit levels out
-//! (kiln's u8 ↔ float conversions included: kiln's API is float images, so its rows pay for
-//! making the float image and quantising every level back to bytes, on the pool's threads like
-//! kiln's own work). Every pipeline is given the input bytes, produces levels 1.. as bytes, and
-//! builds each level from the previous one in its own working form. Rows differ in what they
-//! compute:
-//! - kiln: linear light (sRGB decode/encode), colour weighted by alpha, float accumulation,
-//!   through `generate_mips_owned` (the float image becomes level 0, as the bench no longer
-//!   needs it).
+//! Mpix/s counts level-0 megapixels per second of the whole chain, 8-bit in → 8-bit levels out.
+//! Every pipeline is given the input bytes (a copy, as a decoded PNG would hand them over),
+//! produces levels 1.. as bytes, and builds each level from the previous one in its own working
+//! form. Rows differ in what they compute:
+//! - kiln: what `kiln mips` / `kiln compress --mips` run on an 8-bit PNG: `generate_mips8`,
+//!   bytes in, bytes out; linear light (sRGB decode/encode), colour weighted by alpha, float
+//!   accumulation. Its bytes equal the float API's quantised (tested in `tests/mip_eight.rs`).
+//! - kiln f32 API: `generate_mips_owned` on a float image made from the bytes, every level
+//!   quantised back (both conversions on the pool's threads and counted): kiln's float API,
+//!   which 16-bit and EXR inputs, normal maps and coverage masks use.
 //! - fir linear u16: fir's sRGB mapper to 16-bit linear, alpha multiplied/divided by fir at
 //!   every level (`use_alpha`), back to 8-bit sRGB per level: the same work as kiln's row (full
 //!   chain to 1×1, linear light, premultiplied alpha), the nearest fir pipeline in correctness.
@@ -25,13 +27,15 @@
 //!
 //! Kaiser has no fir/image counterpart; its rows compare against their Lanczos3 (same support).
 //!
-//! Mpix/s and the first ratios are wall time (best of the repetitions); the machine this runs on
-//! is often shared, so the table also gives the best CPU time of each chain (all threads, from
-//! `/proc/self/task/*/schedstat`, Linux only) and its ratio, which other processes disturb less.
+//! The repetitions of kiln's two rows and fir linear u16 are interleaved (kiln, kiln f32, fir,
+//! kiln, …) so load changes on a shared machine hit all three alike. Mpix/s and the first
+//! ratios are wall time (best of the repetitions); the table also gives the best CPU time of
+//! each chain (all threads, from `/proc/self/task/*/schedstat`, Linux only) and its ratio,
+//! which other processes disturb less.
 
 use fast_image_resize as fir;
-use kiln_bake::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image};
-use kiln_bake::mip::{generate_mips_owned, level_count, level_size, MipFilter, MipOptions};
+use kiln_bake::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image, Image8};
+use kiln_bake::mip::{generate_mips8, generate_mips_owned, level_count, level_size, MipFilter, MipOptions};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -77,6 +81,20 @@ fn best_of(reps: usize, mut f: impl FnMut() -> usize) -> (f64, f64) {
     (wall, cpu)
 }
 
+/// [`best_of`] for several chains, their repetitions interleaved.
+fn best_of_each<const N: usize>(reps: usize, fs: [&dyn Fn() -> usize; N]) -> [(f64, f64); N] {
+    let mut best = [(f64::INFINITY, f64::INFINITY); N];
+    for _ in 0..reps {
+        for (f, b) in fs.iter().zip(best.iter_mut()) {
+            let (t, c) = (Instant::now(), cpu_seconds());
+            std::hint::black_box(f());
+            b.0 = b.0.min(t.elapsed().as_secs_f64());
+            b.1 = b.1.min(cpu_seconds() - c);
+        }
+    }
+    best
+}
+
 /// On-CPU seconds of all threads of this process so far (Linux `/proc/self/task/*/schedstat`;
 /// NaN elsewhere). On a loaded machine wall time also counts the time other processes hold the
 /// cores; CPU time counts only the work.
@@ -88,6 +106,13 @@ fn cpu_seconds() -> f64 {
         .filter_map(|s| s.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()))
         .sum();
     ns as f64 * 1e-9
+}
+
+fn kiln_chain8(src: &[u8], size: u32, filter: MipFilter) -> usize {
+    let img =
+        Image8 { width: size, height: size, channels: 4, color_space: ColorSpace::Srgb, data: src.to_vec() };
+    let chain = generate_mips8(img, &MipOptions { filter, ..MipOptions::default() }, None).expect("chain");
+    chain.levels[1..].iter().map(|l| l.data.len()).sum()
 }
 
 fn kiln_chain(src: &[u8], size: u32, filter: MipFilter) -> usize {
@@ -204,6 +229,7 @@ fn main() {
     let size: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(2048);
     let threads: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(2);
     let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let only: Option<MipFilter> = args.get(3).and_then(|s| s.parse().ok());
     let src = input(size);
     let mpix = (size as f64 * size as f64) / 1e6;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
@@ -212,12 +238,18 @@ fn main() {
         level_count(size, size)
     );
     println!();
-    println!("| filter | kiln (linear, alpha-weighted) | fir linear u16 | fir linear f32 | fir gamma u8 | image gamma u8 | kiln / fir linear u16 | kiln / fir linear f32 | kiln / fir linear u16, CPU time | kiln CPU ms | fir linear u16 CPU ms |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| filter | kiln (8-bit in/out) | kiln f32 API | fir linear u16 | fir linear f32 | fir gamma u8 | image gamma u8 | kiln / fir linear u16 | kiln / fir linear u16, CPU time | kiln f32 API / fir linear u16 | kiln CPU ms | kiln f32 API CPU ms | fir linear u16 CPU ms |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     pool.install(|| {
-        for filter in MipFilter::ALL {
-            let (tk, ck) = best_of(reps, || kiln_chain(&src, size, filter));
-            let (t16, c16) = best_of(reps, || fir_chain(&src, size, filter, "u16"));
+        for filter in MipFilter::ALL.into_iter().filter(|f| only.is_none_or(|o| o == *f)) {
+            let [(tk, ck), (tf, cf), (t16, c16)] = best_of_each(
+                reps,
+                [
+                    &|| kiln_chain8(&src, size, filter),
+                    &|| kiln_chain(&src, size, filter),
+                    &|| fir_chain(&src, size, filter, "u16"),
+                ],
+            );
             let (t32, _) = best_of(reps, || fir_chain(&src, size, filter, "f32"));
             let (t8, _) = best_of(reps, || fir_chain(&src, size, filter, "u8"));
             let img = if filter == MipFilter::Lanczos || filter == MipFilter::Kaiser {
@@ -227,16 +259,18 @@ fn main() {
                 "–".to_string()
             };
             println!(
-                "| {filter}{} | {:.0} | {:.0} | {:.0} | {:.0} | {img} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} |",
+                "| {filter}{} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {img} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} |",
                 if filter == MipFilter::Kaiser { " (peers: Lanczos3)" } else { "" },
                 mpix / tk,
+                mpix / tf,
                 mpix / t16,
                 mpix / t32,
                 mpix / t8,
                 t16 / tk,
-                t32 / tk,
                 c16 / ck,
+                t16 / tf,
                 ck * 1e3,
+                cf * 1e3,
                 c16 * 1e3,
             );
         }
