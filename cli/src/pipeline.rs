@@ -13,11 +13,11 @@ use crate::error::CliError;
 use crate::html::Picture;
 use indicatif::ProgressBar;
 use kiln_bake::bc::EncodeOptions;
-use kiln_bake::io::image::{encode_png, BitDepth};
+use kiln_bake::io::image::{encode_png, BitDepth, Pixels};
 use kiln_bake::io::mesh::{load_mesh, MeshExtras};
 use kiln_bake::mesh::Mesh;
 use kiln_bake::texture::TextureFormat;
-use kiln_bake::Image;
+use kiln_bake::{Image, Image8};
 use std::path::Path;
 use std::time::Instant;
 
@@ -84,10 +84,39 @@ impl Run<'_> {
         let chain = kiln_bake::mip::generate_mips(image, &enc.mips, coverage)
             .map_err(|e| CliError::Usage(format!("{}: {name}: mips: {e}", self.asset.file.display())))?;
         let mips_seconds = t.elapsed().as_secs_f64();
+        self.encode_levels(name, &chain.levels, mips_seconds, enc, normal)
+    }
+
+    /// [`Run::encode`] of a texture read as 8-bit codes: the 8-bit mip chain (the float chain's
+    /// bytes, see `kiln_bake::mip::generate_mips8`), its levels then handed on as float images.
+    fn encode8(
+        &mut self,
+        name: &str,
+        image: Image8,
+        enc: &Encode,
+        normal: bool,
+    ) -> Result<TextureOutput, CliError> {
+        let t = Instant::now();
+        let chain = kiln_bake::mip::generate_mips8(image, &enc.mips, None)
+            .map_err(|e| CliError::Usage(format!("{}: {name}: mips: {e}", self.asset.file.display())))?;
+        let levels: Vec<Image> = chain.levels.iter().map(Image8::to_float).collect();
+        let mips_seconds = t.elapsed().as_secs_f64();
+        self.encode_levels(name, &levels, mips_seconds, enc, normal)
+    }
+
+    /// Compress → container bytes for a finished chain (`levels[0]` the full size).
+    fn encode_levels(
+        &mut self,
+        name: &str,
+        levels: &[Image],
+        mips_seconds: f64,
+        enc: &Encode,
+        normal: bool,
+    ) -> Result<TextureOutput, CliError> {
         let format = texture_format(enc.format);
         let opts = EncodeOptions { quality: bc_quality(enc.quality), alpha_cutoff: None };
         let t = Instant::now();
-        let tex = kiln_bake::bc::compress(&chain.levels, format, opts)
+        let tex = kiln_bake::bc::compress(levels, format, opts)
             .map_err(|e| CliError::Usage(format!("{}: {name}: compress: {e}", self.asset.file.display())))?;
         let encode_seconds = t.elapsed().as_secs_f64();
         let (ext, bytes) = match self.asset.config.output.container {
@@ -98,9 +127,9 @@ impl Run<'_> {
         let decoded0 = tex.level_image(0)?;
         // PSNR over the channels the format stores (for a normal map too: what `textures.min_psnr`
         // gates), and for a normal map also the mean angle between decoded and source vectors.
-        let psnr_db = channel_psnr(&decoded0, &chain.levels[0], enc.format);
+        let psnr_db = channel_psnr(&decoded0, &levels[0], enc.format);
         let angular_error_deg = if normal {
-            crate::gates::mean_angular_error(&normal_rgb(&decoded0), &normal_rgb(&chain.levels[0]))
+            crate::gates::mean_angular_error(&normal_rgb(&decoded0), &normal_rgb(&levels[0]))
         } else {
             None
         };
@@ -290,7 +319,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
         run.stage(&format!("texture {}", t.name), |r| {
             let path = asset.path(&t.file);
             let space = t.encode.color_space.color_space();
-            let (image, info) = kiln_bake::io::image::read_image(&path, space)?;
+            let (pixels, info) = kiln_bake::io::image::read_pixels(&path, space)?;
             let declared = info.declared_space.map(space_name);
             if let Some(d) = info.declared_space.filter(|d| *d != space) {
                 r.warn(format!(
@@ -310,8 +339,11 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
                 declared_color_space: declared.map(str::to_string),
                 texture: None,
             });
-            let out =
-                r.encode(&t.name, &image, &t.encode, None, t.role == crate::config::schema::Role::Normal)?;
+            let normal = t.role == crate::config::schema::Role::Normal;
+            let out = match pixels {
+                Pixels::Eight(image) => r.encode8(&t.name, image, &t.encode, normal)?,
+                Pixels::Float(image) => r.encode(&t.name, &image, &t.encode, None, normal)?,
+            };
             if let Some(rep) = r.baked.report.textures.last_mut() {
                 rep.texture = Some(out);
             }

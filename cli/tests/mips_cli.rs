@@ -189,3 +189,56 @@ fn bad_input_exits_2_and_writes_nothing() {
         std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
     assert!(leftovers.iter().all(|n| n == "not.png" || n == "small_mask.png"), "{leftovers:?}");
 }
+
+#[test]
+fn eight_bit_png_chain_equals_the_float_chain_quantised() {
+    // `kiln mips` runs 8-bit PNGs through the 8-bit chain; its levels must be the float chain's.
+    use kiln_bake::image::{Image, Image8};
+    use kiln_bake::mip::{generate_mips, MipFilter, MipOptions, WrapMode};
+    let (w, h) = (77u32, 45u32);
+    let mut s = 12345u64;
+    let data: Vec<f32> = (0..w * h * 4)
+        .map(|i| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let v = (s >> 56) as u8;
+            // Alpha: many fully transparent texels.
+            (if i % 4 == 3 && v < 100 { 0 } else { v }) as f32 / 255.0
+        })
+        .collect();
+    let src = Image { width: w, height: h, channels: 4, color_space: ColorSpace::Srgb, data };
+    let dir = tmp_dir("eight-bit");
+    let png = dir.join("in.png");
+    std::fs::write(
+        &png,
+        kiln_bake::io::image::encode_png(&src, kiln_bake::io::image::BitDepth::Eight).unwrap(),
+    )
+    .unwrap();
+    let options = MipOptions {
+        filter: MipFilter::Lanczos,
+        wrap_u: Some(WrapMode::Repeat),
+        alpha_coverage: Some(0.5),
+        ..MipOptions::default()
+    };
+    let want: Vec<Image8> =
+        generate_mips(&src, &options, None).unwrap().levels.iter().map(Image8::from_float).collect();
+    let out = dir.join("levels/");
+    let ktx = dir.join("out.ktx2");
+    for target in [&out, &ktx] {
+        let st = kiln()
+            .arg("mips")
+            .arg(&png)
+            .arg("-o")
+            .arg(target)
+            .args(["--srgb", "--filter", "lanczos", "--wrap-u", "repeat", "--alpha-coverage", "0.5"])
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    }
+    let tex = Texture::read(&ktx).unwrap();
+    assert_eq!(tex.levels.len(), want.len());
+    for (k, level) in want.iter().enumerate() {
+        let (l, _) = read_image(&out.join(format!("level_{k:02}.png")), ColorSpace::Srgb).unwrap();
+        assert!(Image8::from_float(&l).data == level.data, "folder level {k} differs from the float chain");
+        assert!(tex.levels[k] == level.data, "ktx2 level {k} differs from the float chain");
+    }
+}

@@ -11,6 +11,7 @@ use crate::cmd::mip_args::MipArgs;
 use crate::error::CliError;
 use kiln_bake::bc::{self, EncodeOptions, Quality};
 use kiln_bake::image::{ColorSpace, Image};
+use kiln_bake::io::image::Pixels;
 use kiln_bake::texture::{Texture, TextureFormat};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -120,7 +121,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
         return Err(CliError::Usage("mip filter options need --mips".into()));
     }
 
-    let info = kiln_bake::io::image::read_image_info(&args.input)?;
+    // One decode: the reader only labels the data with a colour space, chosen from what the
+    // file declares.
+    let (mut pixels, info) = kiln_bake::io::image::read_pixels(&args.input, ColorSpace::Linear)?;
     let space = if data_format || args.mip.normal_map || args.linear {
         ColorSpace::Linear
     } else if args.srgb {
@@ -132,42 +135,60 @@ pub fn run(args: Args) -> Result<(), CliError> {
             ColorSpace::Srgb
         })
     };
-    let (image, _) = kiln_bake::io::image::read_image(&args.input, space)?;
-    if let Some(k) = image.data.iter().position(|v| !v.is_finite()) {
-        let t = k / image.channels as usize;
-        return Err(CliError::file(
-            &args.input,
-            format!(
-                "non-finite value (NaN or infinity) at texel ({}, {})",
-                t % image.width as usize,
-                t / image.width as usize
-            ),
-        ));
-    }
-
-    let levels: Vec<Image> = if args.mips {
-        let options = args.mip.options();
-        let mask = args.mip.load_mask(image.width, image.height)?;
-        kiln_bake::mip::generate_mips(&image, &options, mask.as_ref())
-            .map_err(|e| CliError::file(&args.input, e))?
-            .levels
-    } else {
-        vec![image]
+    let space = if info.format == "exr" { ColorSpace::Linear } else { space };
+    pixels.set_color_space(space);
+    let (width, height, _) = pixels.dims();
+    let mask = if args.mips { args.mip.load_mask(width, height)? } else { None };
+    let options = args.mip.options();
+    // Every level as RGBA8 (what the encoders take), with its size. 8-bit inputs run the 8-bit
+    // chain (the float chain's bytes, without its float copies).
+    let (rgba, dims): (Vec<Vec<u8>>, Vec<(u32, u32)>) = match pixels {
+        Pixels::Eight(image) => {
+            let levels = if args.mips {
+                kiln_bake::mip::generate_mips8(image, &options, mask.as_ref())
+                    .map_err(|e| CliError::file(&args.input, e))?
+                    .levels
+            } else {
+                vec![image]
+            };
+            levels.iter().map(|l| (bc::rgba8_from_image8(l), (l.width, l.height))).unzip()
+        }
+        Pixels::Float(image) => {
+            if let Some(k) = image.data.iter().position(|v| !v.is_finite()) {
+                let t = k / image.channels as usize;
+                return Err(CliError::file(
+                    &args.input,
+                    format!(
+                        "non-finite value (NaN or infinity) at texel ({}, {})",
+                        t % image.width as usize,
+                        t / image.width as usize
+                    ),
+                ));
+            }
+            let levels: Vec<Image> = if args.mips {
+                kiln_bake::mip::generate_mips_owned(image, &options, mask.as_ref())
+                    .map_err(|e| CliError::file(&args.input, e))?
+                    .levels
+            } else {
+                vec![image]
+            };
+            let rgba = levels
+                .iter()
+                .map(bc::rgba8_from_image)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| CliError::file(&args.input, e))?;
+            (rgba, levels.iter().map(|l| (l.width, l.height)).collect())
+        }
     };
 
     let opts = EncodeOptions { quality, alpha_cutoff };
-    let rgba: Vec<Vec<u8>> = levels
-        .iter()
-        .map(bc::rgba8_from_image)
-        .collect::<Result<_, _>>()
-        .map_err(|e| CliError::file(&args.input, e))?;
     let start = std::time::Instant::now();
-    let mut blocks = Vec::with_capacity(levels.len());
-    for (img, px) in levels.iter().zip(&rgba) {
-        blocks.push(bc::encode(format, px, img.width, img.height, opts)?);
+    let mut blocks = Vec::with_capacity(rgba.len());
+    for (&(w, h), px) in dims.iter().zip(&rgba) {
+        blocks.push(bc::encode(format, px, w, h, opts)?);
     }
     let encode_seconds = start.elapsed().as_secs_f64();
-    let (w, h) = (levels[0].width, levels[0].height);
+    let (w, h) = dims[0];
     let srgb = space == ColorSpace::Srgb && format.has_srgb();
     let tex = Texture { format, srgb, width: w, height: h, levels: blocks };
     tex.write(&args.output)?;
