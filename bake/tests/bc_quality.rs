@@ -51,11 +51,11 @@ fn normal_quality_meets_psnr_floors_on_fixtures() {
         ("coffee.png", TextureFormat::Bc1, &[0, 1, 2], 35.2),
         ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.7),
         ("logo.png", TextureFormat::Bc3, &[3], 60.0),
-        ("brick.png", TextureFormat::Bc4, &[0], 46.0),
+        ("brick.png", TextureFormat::Bc4, &[0], 45.8), // 45.92: normal gave ~0.15 dB for 2.6x speed
         ("gravel.png", TextureFormat::Bc4, &[0], 39.7),
         ("chelsea.png", TextureFormat::Bc5, &[0, 1], 46.5),
-        ("ihc.png", TextureFormat::Bc7, &[0, 1, 2], 44.3),
-        ("horse.png", TextureFormat::Bc7, &[0, 1, 2], 54.8),
+        ("ihc.png", TextureFormat::Bc7, &[0, 1, 2], 44.6),
+        ("horse.png", TextureFormat::Bc7, &[0, 1, 2], 58.8), // 59.18; 55.10 before the partition ranking fix
     ];
     for &(name, format, chans, floor) in cases {
         let Some((rgba, w, h)) = load(name) else { return };

@@ -26,10 +26,31 @@ fn eval8(v: &[u8; 16], lo: i32, hi: i32, pos: &mut [u8; 16]) -> f32 {
     let inv = 1.0 / step;
     let mut err = 0.0;
     for (p, &x) in pos.iter_mut().zip(v) {
-        let k = ((x as f32 - lo_f) * inv + 0.5).floor().clamp(0.0, 7.0);
-        let d = lo_f + k * step - x as f32;
+        // Clamping before the truncating conversion rounds like floor(u + 0.5) clamped, without
+        // a call to `floor` (SSE2 has no rounding instruction; the conversion vectorizes).
+        let k = ((x as f32 - lo_f) * inv + 0.5).clamp(0.0, 7.0) as u8;
+        let d = lo_f + k as f32 * step - x as f32;
         err += d * d;
-        *p = k as u8;
+        *p = k;
+    }
+    err
+}
+
+/// The squared error of [`eval8`] alone, on the values as floats: no index stores, so the
+/// per-value work vectorizes; summed in the same order (the same bits as `eval8`'s error).
+#[inline]
+fn err8(v: &[f32; 16], lo: i32, hi: i32) -> f32 {
+    let (lo_f, step) = (lo as f32, (hi - lo) as f32 / 7.0);
+    let inv = 1.0 / step;
+    let mut e = [0f32; 16];
+    for (e, &x) in e.iter_mut().zip(v) {
+        let k = ((x - lo_f) * inv + 0.5).clamp(0.0, 7.0) as i32 as f32;
+        let d = lo_f + k * step - x;
+        *e = d * d;
+    }
+    let mut err = 0.0;
+    for d in e {
+        err += d;
     }
     err
 }
@@ -43,7 +64,7 @@ fn eval6(v: &[u8; 16], lo: i32, hi: i32, idx: &mut [u8; 16]) -> f32 {
     let mut err = 0.0;
     for (i, &x) in idx.iter_mut().zip(v) {
         let xf = x as f32;
-        let k = ((xf - lo_f) * inv + 0.5).floor().clamp(0.0, 5.0);
+        let k = ((xf - lo_f) * inv + 0.5).clamp(0.0, 5.0) as u8 as f32;
         let d = lo_f + k * step - xf;
         let (mut best, mut e) = (k as u8, d * d);
         if xf * xf < e {
@@ -113,22 +134,23 @@ fn indices8(pos: &[u8; 16]) -> [u8; 16] {
 /// Encodes 16 values (row-major texels of a block) as a BC4-style block.
 ///
 /// Both modes are searched: the 8-entry mode over endpoint pairs around the value range
-/// (fast: the range itself refined once by least squares; normal: a few least-squares rounds
-/// and a ±2 window; best: every pair within an inset window whose size grows with the
+/// (fast: the range itself refined once by least squares; normal: two least-squares rounds
+/// and a ±1 window; best: every pair within an inset window whose size grows with the
 /// range), and the 6-entry mode with explicit 0 and 255 (over the range of the values not
-/// at the extremes) when the block has values near 0 or 255. A constant block is exact.
+/// at the extremes; normal: that range and one value outside it) when the block has values
+/// near 0 or 255. A constant block is exact.
 pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
     let (min, max) = v.iter().fold((255u8, 0u8), |(a, b), &x| (a.min(x), b.max(x)));
     if min == max {
         return pack(min, min, &[0; 16]);
     }
     let (min, max) = (min as i32, max as i32);
-    let mut pos = [0u8; 16];
+    let vf = v.map(|x| x as f32);
     let mut best_err = f32::INFINITY;
     let mut best: (i32, i32) = (min, max);
-    let mut try8 = |lo: i32, hi: i32, best_err: &mut f32, best: &mut (i32, i32)| {
+    let try8 = |lo: i32, hi: i32, best_err: &mut f32, best: &mut (i32, i32)| {
         if lo < hi && lo >= 0 && hi <= 255 {
-            let e = eval8(v, lo, hi, &mut pos);
+            let e = err8(&vf, lo, hi);
             if e < *best_err {
                 *best_err = e;
                 *best = (lo, hi);
@@ -138,7 +160,7 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
     try8(min, max, &mut best_err, &mut best);
     let rounds = match quality {
         Quality::Fast => 1,
-        Quality::Normal => 3,
+        Quality::Normal => 2,
         Quality::Best => 4,
     };
     for _ in 0..rounds {
@@ -153,8 +175,8 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
         Quality::Fast => {}
         Quality::Normal => {
             let c = best;
-            for dl in -2..=2 {
-                for dh in -2..=2 {
+            for dl in -1..=1 {
+                for dh in -1..=1 {
                     try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
                 }
             }
@@ -223,8 +245,7 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
         let mut idx = [0u8; 16];
         let mut best6 = (f32::INFINITY, imin, imax);
         let r = match quality {
-            Quality::Fast => 0,
-            Quality::Normal => 1,
+            Quality::Fast | Quality::Normal => 0,
             Quality::Best => ((imax - imin) / 8).clamp(2, 12),
         };
         let outset = match quality {
