@@ -148,10 +148,12 @@ fn assign(x: &[[f32; 3]; 16], mask: u16, c0: u16, c1: u16, four: bool, idx: &mut
 /// Rounds a float colour in [0, 255] to 5:6:5 fields.
 #[inline]
 fn quantize(c: [f32; 3]) -> [i32; 3] {
+    // Non-negative after the clamp: rounded by truncating x + 0.5 (`round` is a library call
+    // on SSE2, three per endpoint).
     [
-        (c[0].clamp(0.0, 255.0) * 31.0 / 255.0).round() as i32,
-        (c[1].clamp(0.0, 255.0) * 63.0 / 255.0).round() as i32,
-        (c[2].clamp(0.0, 255.0) * 31.0 / 255.0).round() as i32,
+        (c[0].clamp(0.0, 255.0) * 31.0 / 255.0 + 0.5) as i32,
+        (c[1].clamp(0.0, 255.0) * 63.0 / 255.0 + 0.5) as i32,
+        (c[2].clamp(0.0, 255.0) * 31.0 / 255.0 + 0.5) as i32,
     ]
 }
 

@@ -725,10 +725,10 @@ fn fit_separate_alpha(px: &[[f32; 4]; 16], mode: usize, rotation: u32, isel: u32
 /// ranks partitions of collinear texels (gray or two-colour edges, where every line residual
 /// is zero): there the subsets that gather the extreme values and leave few texels between
 /// them win.
-fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> [f32; 2] {
+fn partition_cost(px: &[[f32; 4]; 16], prod: &[[f32; 10]; 16], subsets: usize, partition: usize) -> [f32; 2] {
     let mut n = [0f32; 3];
     let mut s1 = [[0f32; 4]; 3];
-    let mut s2 = [[[0f32; 4]; 4]; 3];
+    let mut s2 = [[0f32; 10]; 3];
     let mut sub = [0usize; 16];
     for (t, p) in px.iter().enumerate() {
         let s = subset_of(subsets, partition, t);
@@ -736,9 +736,9 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> [f32
         n[s] += 1.0;
         for a in 0..4 {
             s1[s][a] += p[a];
-            for b in a..4 {
-                s2[s][a][b] += p[a] * p[b];
-            }
+        }
+        for k in 0..10 {
+            s2[s][k] += prod[t][k];
         }
     }
     let mut mean = [[0f32; 4]; 3];
@@ -750,18 +750,20 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> [f32
         }
         let mut cov = [[0f32; 4]; 4];
         let mut trace = 0.0;
+        let mut k = 0;
         for a in 0..4 {
             mean[s][a] = s1[s][a] / n[s];
             for b in a..4 {
-                cov[a][b] = s2[s][a][b] - s1[s][a] * s1[s][b] / n[s];
+                cov[a][b] = s2[s][k] - s1[s][a] * s1[s][b] / n[s];
                 cov[b][a] = cov[a][b];
+                k += 1;
             }
             trace += cov[a][a];
         }
         // A subset of constant alpha (every opaque block) has an all-zero alpha row: the
         // eigenvector of the 3×3 colour part is then the same, for 9 products a step
         // instead of 16.
-        let (v, lambda) = if cov[3] == [0.0; 4] { power_axis(&cov, 3) } else { power_axis(&cov, 4) };
+        let (v, lambda) = if cov[3] == [0.0; 4] { rank_axis::<3>(&cov) } else { rank_axis::<4>(&cov) };
         axis[s] = v;
         let residual = (trace - lambda).max(0.0);
         total[0] += residual;
@@ -803,7 +805,66 @@ fn partition_cost(px: &[[f32; 4]; 16], subsets: usize, partition: usize) -> [f32
 
 /// The ranking costs of each of the first `count` partitions (for 4- and 8-entry palettes).
 fn partition_costs(px: &[[f32; 4]; 16], subsets: usize, count: usize) -> Vec<[f32; 2]> {
-    (0..count).map(|p| partition_cost(px, subsets, p)).collect()
+    // The ten channel products of each texel, once for all partitions.
+    let prod: [[f32; 10]; 16] = px.map(|p| {
+        let mut q = [0f32; 10];
+        let mut k = 0;
+        for a in 0..4 {
+            for b in a..4 {
+                q[k] = p[a] * p[b];
+                k += 1;
+            }
+        }
+        q
+    });
+    (0..count).map(|p| partition_cost(px, &prod, subsets, p)).collect()
+}
+
+/// Principal axis and eigenvalue for the partition ranking: four power-iteration steps
+/// scaled by the largest component (one division a step instead of a square root and four),
+/// then the Rayleigh quotient.
+/// `NC` channels (3 or 4): a constant bound, so the loops unroll.
+#[inline(always)]
+fn rank_axis<const NC: usize>(cov: &[[f32; 4]; 4]) -> ([f32; 4], f32) {
+    let nc = NC;
+    let mut big = 0;
+    for c in 0..nc {
+        if cov[c][c] > cov[big][big] {
+            big = c;
+        }
+    }
+    let mut v = [0f32; 4];
+    for c in 0..nc {
+        v[c] = cov[c][big];
+    }
+    if v.iter().all(|&a| a == 0.0) {
+        return ([1.0, 0.0, 0.0, 0.0], 0.0);
+    }
+    for _ in 0..4 {
+        let mut w = [0f32; 4];
+        for a in 0..nc {
+            for b in 0..nc {
+                w[a] += cov[a][b] * v[b];
+            }
+        }
+        let m = w.iter().fold(0f32, |m, c| m.max(c.abs()));
+        if m < 1e-12 {
+            break;
+        }
+        let inv = 1.0 / m;
+        v = w.map(|c| c * inv);
+    }
+    let (mut vv, mut vcv) = (0f32, 0f32);
+    for a in 0..nc {
+        let mut w = 0.0;
+        for b in 0..nc {
+            w += cov[a][b] * v[b];
+        }
+        vcv += v[a] * w;
+        vv += v[a] * v[a];
+    }
+    let norm = vv.sqrt().max(1e-12);
+    (v.map(|c| c / norm), vcv / vv.max(1e-24))
 }
 
 /// The `k` partitions with the lowest cost for a palette of `entries` (4 or 8) entries
