@@ -11,16 +11,27 @@
 //! atlas border.
 //!
 //! Placement is bottom-left first fit over the four orientations (lowest far edge, then leftmost),
-//! charts in order of decreasing footprint area. Rows are 64-bit bitsets; for each row the packer
-//! keeps "free run" masks `R_k` (bit x set iff cells x .. x+2^k−1 are free), so the cells a
-//! candidate row needs can be tested for a whole row of positions in a few word operations before
-//! the exact footprint test. The texel density is either given or found by a bracketing and
-//! trisection search (two packings in parallel per round) for the largest density at which every chart fits.
+//! charts in order of decreasing dilated footprint area. The atlas keeps the *blocked* cells (the
+//! union of the placed charts' dilated footprints) and a new chart's solid footprint is tested
+//! against them — the same test as its dilation against the placed solid cells, the kernel being
+//! symmetric — so only the placed orientation is ever dilated (and orientation 0, for the order).
+//! Rows are 64-bit bitsets with per-row "free run" masks `R_k` (bit x set iff cells x .. x+2^k−1
+//! are free). The first-fit scan over rows y (see `Grid::search`) rejects most of them without
+//! looking at positions: a per-row length filter whose failures let y jump several rows, and a
+//! band filter (the footprint eroded over 8 rows: where it is blocked at y, no y .. y+7 fits).
+//! Each surviving row is tested 64 positions per word, ANDing the free-run masks of the
+//! footprint's rows in a spread-out order until the word empties, and only surviving positions get
+//! the exact test. The result is exactly the brute-force first fit (a test packs random charts
+//! both ways). The texel density is either given or found by a bracketing and trisection search
+//! (two packings in parallel per round; the lower one stops once the upper one fits, its result
+//! being unused then) for the largest density at which every chart fits.
 //! Based on: the rasterized packers of xatlas (Castaño, Young) and Lévy et al. 2002 (§6, "Tetris"
 //! packing), with the free-run masks as a bit-parallel first-fit search. Cost per packing attempt:
 //! O(charts × G × rows-tested / 64) word operations in the worst case, usually far less.
 
 use glam::DVec2;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A chart ready to pack: its UV triangles (input length units, v up), rotated to its
 /// minimum-area bounding box.
@@ -50,24 +61,46 @@ pub fn rotate(p: DVec2, k: u8) -> DVec2 {
     }
 }
 
-/// A rasterized, dilated chart footprint in one orientation.
+/// A rasterized chart footprint in one orientation, in a frame padded by the kernel radii (the
+/// frame of its dilation).
 struct Footprint {
-    /// Dilated size in cells.
+    /// Dilated (frame) size in cells.
     w: usize,
     h: usize,
-    /// Words per row of both bitmaps.
+    /// Words per row of the bitmaps.
     wpr: usize,
-    /// Dilated bitmap (tested against the atlas).
-    dilated: Vec<u64>,
-    /// Undilated bitmap (written into the atlas), same frame as `dilated`.
+    /// Undilated bitmap (tested against the atlas's blocked cells).
     solid: Vec<u64>,
-    /// Longest run of each dilated row: (offset, length); length 0 for an empty row.
-    runs: Vec<(usize, usize)>,
-    /// Rows in testing order (longest runs first).
-    order: Vec<usize>,
+    /// Solid rows with cells: the frame row and the run test of its longest run.
+    rows: Vec<RowTest>,
+    /// Longest solid run length per frame row (0 for an empty row).
+    run_len: Vec<usize>,
+    /// Indices into `rows`: the longest runs first, for the per-row length filter.
+    by_length: Vec<usize>,
+    /// Run tests of the footprint eroded vertically by `BAND` rows (row r = AND of solid rows
+    /// r − BAND + 1 ..= r): where it does not fit at y, the footprint fits at none of y .. y + BAND.
+    band: Vec<RowTest>,
     /// Rotated chart minimum (texels) and the cell offset of the undilated bitmap.
     min: DVec2,
     pad: (usize, usize),
+}
+
+/// "Cells `off .. off + len` of frame row `row` must be free", as a free-run-mask lookup: level
+/// `k` (runs of 2^k) at offsets `off` and `off + rest`, `rest = len − 2^k`.
+#[derive(Clone, Copy)]
+struct RowTest {
+    row: usize,
+    off: usize,
+    len: usize,
+    k: usize,
+    rest: usize,
+}
+
+impl RowTest {
+    fn new(row: usize, (off, len): (usize, usize)) -> RowTest {
+        let k = (usize::BITS - 1 - len.leading_zeros()) as usize;
+        RowTest { row, off, len, k, rest: len - (1 << k) }
+    }
 }
 
 /// Sets cells `x0..=x1` of one bitmap row.
@@ -81,95 +114,168 @@ fn set_span(row: &mut [u64], x0: usize, x1: usize) {
     }
 }
 
-/// Conservative rasterization of texel-space triangles (already shifted so min = 0) into cells:
-/// per cell row, the x-extent of the triangle clipped to the row's strip (widened by `EPS`).
+/// ⌊v⌋ for v ≥ 0, and 0 for negative v and NaN (`as` truncates toward zero and saturates): the
+/// same as `v.floor().max(0.0) as usize` without the libm call `floor` is on baseline x86-64.
+#[inline]
+fn floor_usize(v: f64) -> usize {
+    v as usize
+}
+
+/// Conservative rasterization of a chart's triangles, turned by `k` quarter turns, scaled to
+/// texels and shifted by `−min` (so the chart starts at 0), into cells: per cell row, the
+/// x-extent of the triangle clipped to the row's strip (widened by `EPS`).
+#[allow(clippy::too_many_arguments)]
 fn rasterize(
     tris: &[[DVec2; 3]],
+    k: u8,
+    scale: f64,
+    min: DVec2,
     cell: f64,
-    w: usize,
-    h: usize,
+    (w, h): (usize, usize),
     wpr: usize,
     pad: (usize, usize),
     out: &mut [u64],
 ) {
     const EPS: f64 = 1e-3; // texels: covers f32 rounding of the final UVs
     for t in tris {
-        let ylo = t[0].y.min(t[1].y).min(t[2].y) - EPS;
-        let yhi = t[0].y.max(t[1].y).max(t[2].y) + EPS;
-        let y0 = (ylo / cell).floor().max(0.0) as usize;
-        let y1 = ((yhi / cell).floor() as usize).min(h - 1);
+        let mut v = t.map(|p| rotate(p, k) * scale - min);
+        v.sort_by(|a, b| a.y.total_cmp(&b.y));
+        let [v0, v1, v2] = v;
+        let (ylo, yhi) = (v0.y - EPS, v2.y + EPS);
+        let y0 = floor_usize(ylo / cell);
+        let y1 = floor_usize(yhi / cell).min(h - 1);
+        // The triangle's cross-section at height yl: the long edge v0-v2 and the short edge
+        // (v0-v1 below v1, v1-v2 above); a flat triangle is its x-range.
+        let flat = !(v2.y > v0.y);
+        let slope = |a: DVec2, b: DVec2| (b.x - a.x) / (b.y - a.y);
+        let (sl, sa, sb) = (slope(v0, v2), slope(v0, v1), slope(v1, v2));
+        let cross = |yl: f64| {
+            let xl = v0.x + (yl - v0.y) * sl;
+            let xs = if yl < v1.y {
+                v0.x + (yl - v0.y) * sa
+            } else if v2.y > v1.y {
+                v1.x + (yl - v1.y) * sb
+            } else {
+                v1.x
+            };
+            (xl.min(xs), xl.max(xs))
+        };
         for y in y0..=y1 {
-            let (s0, s1) = ((y as f64 * cell - EPS).max(ylo), ((y + 1) as f64 * cell + EPS).min(yhi));
-            let (mut xmin, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY);
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                if a.y >= s0 && a.y <= s1 {
-                    xmin = xmin.min(a.x);
-                    xmax = xmax.max(a.x);
-                }
-                // Crossings of edge a-b with the strip's two boundary lines.
-                if a.y != b.y {
-                    for yl in [s0, s1] {
-                        let f = (yl - a.y) / (b.y - a.y);
-                        if (0.0..=1.0).contains(&f) {
-                            let x = a.x + f * (b.x - a.x);
-                            xmin = xmin.min(x);
-                            xmax = xmax.max(x);
-                        }
-                    }
-                }
-            }
-            if xmin > xmax {
+            // The strip, clipped to the triangle's y-range: its part of the triangle is convex,
+            // so its x-extent is that of the two cut lines and of v1 when inside.
+            let s0 = (y as f64 * cell - EPS).max(v0.y);
+            let s1 = ((y + 1) as f64 * cell + EPS).min(v2.y);
+            if s0 > s1 {
                 continue;
             }
-            let x0 = ((xmin - EPS) / cell).floor().max(0.0) as usize;
-            let x1 = (((xmax + EPS) / cell).floor() as usize).min(w - 1);
+            let (xmin, xmax) = if flat {
+                (v0.x.min(v1.x).min(v2.x), v0.x.max(v1.x).max(v2.x))
+            } else {
+                let (a0, a1) = cross(s0);
+                let (b0, b1) = cross(s1);
+                let (mut lo, mut hi) = (a0.min(b0), a1.max(b1));
+                if v1.y >= s0 && v1.y <= s1 {
+                    lo = lo.min(v1.x);
+                    hi = hi.max(v1.x);
+                }
+                (lo, hi)
+            };
+            let x0 = floor_usize((xmin - EPS) / cell);
+            let x1 = floor_usize((xmax + EPS) / cell).min(w - 1);
             let row = &mut out[(y + pad.1) * wpr..(y + pad.1 + 1) * wpr];
-            set_span(row, x0 + pad.0, x1 + pad.0);
+            set_span(row, x0 + pad.0, x1.max(x0) + pad.0);
         }
     }
+}
+
+/// Rows `0..n` in a spread-out order (bit-reversed index): consecutive tests probe rows far
+/// apart, whose atlas rows are less alike than neighbours', so a failing position fails sooner.
+fn spread_order(n: usize) -> impl Iterator<Item = usize> {
+    let bits = usize::BITS - n.leading_zeros();
+    (0..1usize << bits)
+        .map(move |i| if bits == 0 { 0 } else { i.reverse_bits() >> (usize::BITS - bits) })
+        .filter(move |&j| j < n)
 }
 
 impl Footprint {
     fn new(chart: &PackChart, scale: f64, k: u8, cell: usize, kernel: &[usize]) -> Footprint {
         let cellf = cell as f64;
-        let tris: Vec<[DVec2; 3]> = chart
-            .triangles
-            .iter()
-            .map(|t| [rotate(t[0], k) * scale, rotate(t[1], k) * scale, rotate(t[2], k) * scale])
-            .collect();
         let mut min = DVec2::splat(f64::INFINITY);
         let mut max = DVec2::splat(f64::NEG_INFINITY);
-        for t in &tris {
+        for t in &chart.triangles {
             for p in t {
-                min = min.min(*p);
-                max = max.max(*p);
+                let p = rotate(*p, k) * scale;
+                min = min.min(p);
+                max = max.max(p);
             }
         }
-        let tris: Vec<[DVec2; 3]> = tris.iter().map(|t| [t[0] - min, t[1] - min, t[2] - min]).collect();
         let size = max - min;
-        let cw = ((size.x + 1e-3) / cellf).floor() as usize + 1;
-        let ch = ((size.y + 1e-3) / cellf).floor() as usize + 1;
+        let cw = floor_usize((size.x + 1e-3) / cellf) + 1;
+        let ch = floor_usize((size.y + 1e-3) / cellf) + 1;
         let ry = kernel.len() - 1;
         let rx = kernel[0];
         let (w, h) = (cw + 2 * rx, ch + 2 * ry);
         let wpr = w.div_ceil(64) + 1;
         let mut solid = vec![0u64; wpr * h];
-        rasterize(&tris, cellf, cw, ch, wpr, (rx, ry), &mut solid);
-        // Dilate: row y gets every source row y+dy shifted by up to kernel[|dy|] cells.
-        let mut dilated = vec![0u64; wpr * h];
-        let mut tmp = vec![0u64; wpr];
-        for sy in ry..ry + ch {
-            let src = &solid[sy * wpr..(sy + 1) * wpr];
+        rasterize(&chart.triangles, k, scale, min, cellf, (cw, ch), wpr, (rx, ry), &mut solid);
+        let runs: Vec<(usize, usize)> =
+            (0..h).map(|y| longest_run(&solid[y * wpr..(y + 1) * wpr], w)).collect();
+        let run_len: Vec<usize> = runs.iter().map(|r| r.1).collect();
+        let filled: Vec<usize> = (0..h).filter(|&y| run_len[y] > 0).collect();
+        let rows: Vec<RowTest> =
+            spread_order(filled.len()).map(|j| RowTest::new(filled[j], runs[filled[j]])).collect();
+        let mut by_length: Vec<usize> = (0..rows.len()).collect();
+        by_length.sort_by_key(|&i| (std::cmp::Reverse(rows[i].len), rows[i].row));
+        let band_rows = BAND;
+        let mut band = Vec::new();
+        if band_rows > 1 && ch >= 2 * band_rows {
+            // er[r] = AND of solid rows r − span + 1 ..= r, the span doubling up to band_rows.
+            let mut er = solid.clone();
+            let mut span = 1;
+            while span < band_rows {
+                let step = span.min(band_rows - span);
+                for r in (step..h).rev() {
+                    let (lo, hi) = er.split_at_mut(r * wpr);
+                    for (e, &v) in hi[..wpr].iter_mut().zip(&lo[(r - step) * wpr..]) {
+                        *e &= v;
+                    }
+                }
+                span += step;
+            }
+            let eroded: Vec<(usize, (usize, usize))> = (ry + band_rows - 1..ry + ch)
+                .map(|r| (r, longest_run(&er[r * wpr..(r + 1) * wpr], w)))
+                .filter(|e| e.1 .1 > 0)
+                .collect();
+            band = spread_order(eroded.len()).map(|j| RowTest::new(eroded[j].0, eroded[j].1)).collect();
+        }
+        Footprint { w, h, wpr, solid, rows, run_len, by_length, band, min, pad: (rx, ry) }
+    }
+
+    /// The solid bitmap dilated by the padding kernel: row y gets every solid row y + dy shifted by
+    /// up to `kernel[|dy|]` cells (the kernel radii do not grow with |dy|).
+    fn dilated(&self, kernel: &[usize]) -> Vec<u64> {
+        let wpr = self.wpr;
+        let mut out = vec![0u64; wpr * self.h];
+        let rmax = kernel[0];
+        // grown[r]: the source row dilated horizontally by r, for r = 0..=rmax.
+        let mut grown = vec![0u64; wpr * (rmax + 1)];
+        for sy in self.pad.1..self.h - self.pad.1 {
+            let src = &self.solid[sy * wpr..(sy + 1) * wpr];
             if src.iter().all(|&v| v == 0) {
                 continue;
             }
+            grown[..wpr].copy_from_slice(src);
+            for r in 1..=rmax {
+                let (prev, cur) = grown[(r - 1) * wpr..(r + 1) * wpr].split_at_mut(wpr);
+                for i in 0..wpr {
+                    cur[i] = prev[i] | shr_at(src, i, r) | shl_at(src, i, r);
+                }
+            }
             for (ady, &r) in kernel.iter().enumerate() {
-                horizontal_dilate(src, r, &mut tmp);
-                for dy in [ady as isize, -(ady as isize)] {
-                    let y = (sy as isize + dy) as usize;
-                    for (d, t) in dilated[y * wpr..(y + 1) * wpr].iter_mut().zip(&tmp) {
-                        *d |= *t;
+                let g = &grown[r * wpr..(r + 1) * wpr];
+                for y in [sy - ady, sy + ady] {
+                    for (d, &v) in out[y * wpr..(y + 1) * wpr].iter_mut().zip(g) {
+                        *d |= v;
                     }
                     if ady == 0 {
                         break;
@@ -177,27 +283,7 @@ impl Footprint {
                 }
             }
         }
-        let runs: Vec<(usize, usize)> =
-            (0..h).map(|y| longest_run(&dilated[y * wpr..(y + 1) * wpr], w)).collect();
-        let mut order: Vec<usize> = (0..h).filter(|&y| runs[y].1 > 0).collect();
-        order.sort_by_key(|&y| (std::cmp::Reverse(runs[y].1), y));
-        Footprint { w, h, wpr, dilated, solid, runs, order, min, pad: (rx, ry) }
-    }
-
-    fn area(&self) -> usize {
-        self.dilated.iter().map(|v| v.count_ones() as usize).sum()
-    }
-}
-
-/// `out = src` dilated horizontally by `r` cells each way.
-fn horizontal_dilate(src: &[u64], r: usize, out: &mut [u64]) {
-    out.copy_from_slice(src);
-    for s in 1..=r {
-        for i in 0..src.len() {
-            let left = shr_at(src, i, s); // value at x + s
-            let right = shl_at(src, i, s); // value at x − s
-            out[i] |= left | right;
-        }
+        out
     }
 }
 
@@ -224,36 +310,86 @@ fn shl_at(bits: &[u64], i: usize, s: usize) -> u64 {
     }
 }
 
-/// Longest run of set bits among the first `w`: (start, length).
+/// Longest run of set bits among the first `w`: (start, length); the first of equal runs.
+/// Jumps from run to run with `trailing_zeros`, so its cost is the number of runs and words.
 fn longest_run(row: &[u64], w: usize) -> (usize, usize) {
-    let (mut best, mut cur_start, mut cur) = ((0, 0), 0, 0);
+    if w <= 128 {
+        // Two words: walk the runs of one u128.
+        let lo = row.first().copied().unwrap_or(0) as u128;
+        let hi = if w > 64 { row.get(1).copied().unwrap_or(0) as u128 } else { 0 };
+        let mut v = (lo | hi << 64) & (u128::MAX >> (128 - w.max(1)));
+        let (mut best, mut base) = ((0, 0), 0usize);
+        while v != 0 {
+            let z = v.trailing_zeros() as usize;
+            v >>= z;
+            base += z;
+            let n = v.trailing_ones() as usize;
+            if n > best.1 {
+                best = (base, n);
+            }
+            v = v.checked_shr(n as u32).unwrap_or(0);
+            base += n;
+        }
+        return best;
+    }
+    let words = w.div_ceil(64).min(row.len());
+    let word = |i: usize| {
+        let v = row[i];
+        if (i + 1) * 64 > w {
+            v & ((1u64 << (w - i * 64)) - 1)
+        } else {
+            v
+        }
+    };
+    // First position >= x whose bit is `set` (`words * 64` if none).
+    let next = |x: usize, set: bool| {
+        let mut i = x / 64;
+        if i >= words {
+            return words * 64;
+        }
+        let flip = if set { 0 } else { u64::MAX };
+        let mut v = (word(i) ^ flip) & (u64::MAX << (x % 64));
+        while v == 0 {
+            i += 1;
+            if i >= words {
+                return words * 64;
+            }
+            v = word(i) ^ flip;
+        }
+        i * 64 + v.trailing_zeros() as usize
+    };
+    let mut best = (0, 0);
     let mut x = 0;
     while x < w {
-        let shift = x % 64;
-        let bit = (row[x / 64] >> shift) & 1 == 1;
-        let word = if bit { row[x / 64] >> shift } else { !row[x / 64] >> shift };
-        let n = (word.trailing_ones() as usize).min(64 - shift).min(w - x).max(1);
-        if bit {
-            if cur == 0 {
-                cur_start = x;
-            }
-            cur += n;
-            if cur > best.1 {
-                best = (cur_start, cur);
-            }
-        } else {
-            cur = 0;
+        let start = next(x, true);
+        if start >= w {
+            break;
         }
-        x += n;
+        let end = next(start, false).min(w);
+        if end - start > best.1 {
+            best = (start, end - start);
+        }
+        x = end;
     }
     best
 }
 
-/// The atlas occupancy with per-row free-run masks.
+/// How many of a footprint's longest rows the per-row length filter checks before the positional
+/// test (the filter's value is in the jumps over y it allows; past a few rows it mostly passes).
+const LENGTH_FILTER_ROWS: usize = 16;
+
+/// Rows of the vertical erosion behind the band filter (see `Footprint::band`); footprints lower
+/// than twice this skip the filter.
+const BAND: usize = 8;
+
+/// The atlas: cells *blocked* for a new chart's solid cells (within the padding kernel of a placed
+/// chart: the union of the placed charts' dilated footprints), with per-row free-run masks.
+/// Testing a solid footprint against the blocked cells is the same as testing its dilation against
+/// the placed solid cells, the kernel being symmetric.
 struct Grid {
     g: usize,
     wpr: usize,
-    occ: Vec<u64>,
+    blocked: Vec<u64>,
     /// `runs[(y * levels + k) * wpr ..]`: bit x set iff cells x .. x+2^k−1 are free and inside.
     runs: Vec<u64>,
     levels: usize,
@@ -268,12 +404,12 @@ impl Grid {
         let mut grid = Grid {
             g,
             wpr,
-            occ: vec![0; wpr * g],
+            blocked: vec![0; wpr * g],
             runs: vec![0; wpr * g * levels],
             levels,
             max_run: vec![g; g],
         };
-        grid.refresh_row(0);
+        grid.refresh_row(0, 0, g - 1);
         let stride = levels * wpr;
         for y in 1..g {
             grid.runs.copy_within(0..stride, y * stride);
@@ -281,11 +417,14 @@ impl Grid {
         grid
     }
 
-    fn refresh_row(&mut self, y: usize) {
+    /// Recomputes row y's free-run masks after cells `x0..=x1` changed (runs starting left of x0
+    /// can reach into them: level k is redone from x0 − 2^k + 1), and its longest free run.
+    fn refresh_row(&mut self, y: usize, x0: usize, x1: usize) {
         let wpr = self.wpr;
         let base = y * self.levels * wpr;
+        let last = (x1 / 64).min(wpr - 1);
         // Level 0: free cells inside the grid.
-        for i in 0..wpr {
+        for i in x0 / 64..=last {
             let inside = if (i + 1) * 64 <= self.g {
                 u64::MAX
             } else if i * 64 >= self.g {
@@ -293,38 +432,45 @@ impl Grid {
             } else {
                 (1u64 << (self.g - i * 64)) - 1
             };
-            self.runs[base + i] = !self.occ[y * wpr + i] & inside;
+            self.runs[base + i] = !self.blocked[y * wpr + i] & inside;
         }
         for k in 1..self.levels {
             let s = 1usize << (k - 1);
+            let first = x0.saturating_sub((1 << k) - 1) / 64;
             let (prev, cur) = self.runs[base + (k - 1) * wpr..base + (k + 1) * wpr].split_at_mut(wpr);
-            for i in 0..wpr {
-                cur[i] = prev[i] & shr_at(prev, i, s);
+            let mut any = 0;
+            for i in first..=last {
+                cur[i] = if prev[i] == 0 { 0 } else { prev[i] & shr_at(prev, i, s) };
+                any |= cur[i];
+            }
+            if any == 0 && cur.iter().all(|&v| v == 0) {
+                // Every higher level of this row is empty too.
+                self.runs[base + (k + 1) * wpr..base + self.levels * wpr].fill(0);
+                break;
             }
         }
         let level0 = &self.runs[base..base + wpr];
         self.max_run[y] = longest_run(level0, self.g).1;
     }
 
-    /// Mask word `i` of positions x where cells x+off .. x+off+len−1 of row y are free.
-    fn run_word(&self, y: usize, off: usize, len: usize, i: usize) -> u64 {
-        let k = (usize::BITS - 1 - len.leading_zeros()) as usize;
-        let base = (y * self.levels + k) * self.wpr;
+    /// Word `i` of the positions x (of the footprint frame at row y) where the run of `t` is free.
+    #[inline]
+    fn run_word(&self, y: usize, t: &RowTest, i: usize) -> u64 {
+        let base = ((y + t.row) * self.levels + t.k) * self.wpr;
         let lvl = &self.runs[base..base + self.wpr];
-        let rest = len - (1 << k);
-        let a = shr_at(lvl, i, off);
-        if rest == 0 {
+        let a = shr_at(lvl, i, t.off);
+        if t.rest == 0 {
             a
         } else {
-            a & shr_at(lvl, i, off + rest)
+            a & shr_at(lvl, i, t.off + t.rest)
         }
     }
 
     fn fits(&self, fp: &Footprint, x: usize, y: usize) -> bool {
         let (q, r) = (x / 64, x % 64);
-        for &row in &fp.order {
-            let a = &self.occ[(y + row) * self.wpr..(y + row + 1) * self.wpr];
-            let f = &fp.dilated[row * fp.wpr..(row + 1) * fp.wpr];
+        for t in &fp.rows {
+            let a = &self.blocked[(y + t.row) * self.wpr..(y + t.row + 1) * self.wpr];
+            let f = &fp.solid[t.row * fp.wpr..(t.row + 1) * fp.wpr];
             for (i, &fw) in f.iter().enumerate() {
                 if fw == 0 {
                     continue;
@@ -340,14 +486,15 @@ impl Grid {
         true
     }
 
-    fn place(&mut self, fp: &Footprint, x: usize, y: usize) {
+    /// Blocks the cells of a dilated footprint placed with its frame at (x, y).
+    fn place(&mut self, fp: &Footprint, dilated: &[u64], x: usize, y: usize) {
         let (q, r) = (x / 64, x % 64);
         for row in 0..fp.h {
-            let f = &fp.solid[row * fp.wpr..(row + 1) * fp.wpr];
+            let f = &dilated[row * fp.wpr..(row + 1) * fp.wpr];
             if f.iter().all(|&v| v == 0) {
                 continue;
             }
-            let a = &mut self.occ[(y + row) * self.wpr..(y + row + 1) * self.wpr];
+            let a = &mut self.blocked[(y + row) * self.wpr..(y + row + 1) * self.wpr];
             for (i, &fw) in f.iter().enumerate() {
                 let j = q + i;
                 if j < a.len() {
@@ -357,60 +504,85 @@ impl Grid {
                     a[j + 1] |= fw >> (64 - r);
                 }
             }
-            self.refresh_row(y + row);
+            self.refresh_row(y + row, x, x + fp.w - 1);
         }
     }
 
-    /// First fit (lowest y, then lowest x) with `y + fp.h <= y_limit`.
+    /// First fit (lowest y, then lowest x) of the footprint's frame with `y + fp.h <= y_limit`.
+    ///
+    /// Per row y: a length filter (each of the longest solid rows needs a free run as long in its
+    /// atlas row; a failure at atlas row Y rules out every y' that puts a longer row on Y, so y
+    /// jumps), then per word of 64 positions the AND of the rows' free-run masks (stopping at the
+    /// first row that empties it), then the exact test at the surviving positions, lowest first.
     fn search(&self, fp: &Footprint, y_limit: usize) -> Option<(usize, usize)> {
-        if fp.w > self.g || fp.h > self.g {
+        if fp.w > self.g || fp.h > self.g || y_limit < fp.h {
             return None;
         }
         let max_x = self.g - fp.w;
-        if y_limit < fp.h {
-            return None;
-        }
-        let mut cand = vec![0u64; self.wpr];
+        let last_word = max_x / 64;
+        let last_mask = u64::MAX >> (63 - max_x % 64);
         let last_y = (self.g - fp.h).min(y_limit - fp.h);
-        'rows: for y in 0..=last_y {
-            for &row in &fp.order {
-                if self.max_run[y + row] < fp.runs[row].1 {
-                    continue 'rows;
+        let mut y = 0;
+        let mut band_end = 0;
+        let mut band_mask = vec![u64::MAX; last_word + 1];
+        let band_rows = BAND;
+        'y: while y <= last_y {
+            for &ti in fp.by_length.iter().take(LENGTH_FILTER_ROWS) {
+                let t = &fp.rows[ti];
+                let m = self.max_run[y + t.row];
+                if m < t.len {
+                    let mut r2 = t.row;
+                    y = loop {
+                        if r2 == 0 {
+                            break y + t.row + 1;
+                        }
+                        r2 -= 1;
+                        if fp.run_len[r2] <= m {
+                            break y + t.row - r2;
+                        }
+                    };
+                    continue 'y;
                 }
             }
-            // Positions 0..=max_x.
-            for (i, c) in cand.iter_mut().enumerate() {
-                *c = if (i + 1) * 64 <= max_x + 1 {
-                    u64::MAX
-                } else if i * 64 > max_x {
-                    0
-                } else {
-                    (1u64 << (max_x + 1 - i * 64)) - 1
-                };
-            }
-            for &row in &fp.order {
-                let (off, len) = fp.runs[row];
+            if !fp.band.is_empty() && y >= band_end {
                 let mut any = 0;
-                for (i, c) in cand.iter_mut().enumerate() {
-                    if *c != 0 {
-                        *c &= self.run_word(y + row, off, len, i);
-                        any |= *c;
+                for (i, bm) in band_mask.iter_mut().enumerate() {
+                    let mut c = if i == last_word { last_mask } else { u64::MAX };
+                    for t in &fp.band {
+                        c &= self.run_word(y, t, i);
+                        if c == 0 {
+                            break;
+                        }
                     }
+                    *bm = c;
+                    any |= c;
                 }
                 if any == 0 {
-                    continue 'rows;
+                    y += band_rows;
+                    continue 'y;
                 }
+                band_end = y + band_rows;
             }
-            for (i, &c) in cand.iter().enumerate() {
-                let mut bits = c;
-                while bits != 0 {
-                    let x = i * 64 + bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
+            for i in 0..=last_word {
+                let mut c = band_mask[i] & if i == last_word { last_mask } else { u64::MAX };
+                if c == 0 {
+                    continue;
+                }
+                for t in &fp.rows {
+                    c &= self.run_word(y, t, i);
+                    if c == 0 {
+                        break;
+                    }
+                }
+                while c != 0 {
+                    let x = i * 64 + c.trailing_zeros() as usize;
+                    c &= c - 1;
                     if self.fits(fp, x, y) {
                         return Some((x, y));
                     }
                 }
             }
+            y += 1;
         }
         None
     }
@@ -467,6 +639,17 @@ fn chart_extent(chart: &PackChart) -> f64 {
 
 /// Packs every chart at `scale` texels per unit; None if some chart does not fit.
 pub fn pack_at(charts: &[PackChart], scale: f64, params: &PackParams) -> Option<Vec<Placement>> {
+    pack_until(charts, scale, params, None)
+}
+
+/// [`pack_at`], given up (None) as soon as `abort` is set: a packing whose result is no longer
+/// needed stops between two charts.
+fn pack_until(
+    charts: &[PackChart],
+    scale: f64,
+    params: &PackParams,
+    abort: Option<&AtomicBool>,
+) -> Option<Vec<Placement>> {
     let cell = params.cell as usize;
     let g = (params.resolution / params.cell) as usize;
     let kern = kernel(params.padding, params.cell);
@@ -479,31 +662,47 @@ pub fn pack_at(charts: &[PackChart], scale: f64, params: &PackParams) -> Option<
     }) {
         return None;
     }
-    let footprints: Vec<[Footprint; 4]> = charts
-        .iter()
-        .map(|c| std::array::from_fn(|k| Footprint::new(c, scale, k as u8, cell, &kern)))
+    // Orientation 0 of every chart (in parallel: each is independent), with its dilation, whose
+    // area orders the charts; the other orientations are rasterized when their chart's turn comes
+    // (a failing packing never builds them for the charts after the one that does not fit).
+    let first: Vec<(Footprint, Vec<u64>, usize)> = charts
+        .par_iter()
+        .map(|c| {
+            let fp = Footprint::new(c, scale, 0, cell, &kern);
+            let dilated = fp.dilated(&kern);
+            let area = dilated.iter().map(|v| v.count_ones() as usize).sum();
+            (fp, dilated, area)
+        })
         .collect();
     let mut order: Vec<usize> = (0..charts.len()).collect();
-    let areas: Vec<usize> = footprints.iter().map(|f| f[0].area()).collect();
-    order.sort_by_key(|&i| (std::cmp::Reverse(areas[i]), i));
+    order.sort_by_key(|&i| (std::cmp::Reverse(first[i].2), i));
     let mut grid = Grid::new(g);
     let mut placements =
         vec![Placement { quarter_turns: 0, min: DVec2::ZERO, offset: DVec2::ZERO }; charts.len()];
     for &i in &order {
+        if abort.is_some_and(|a| a.load(Ordering::Relaxed)) {
+            return None;
+        }
+        let turned: [Footprint; 3] =
+            std::array::from_fn(|k| Footprint::new(&charts[i], scale, k as u8 + 1, cell, &kern));
+        let fps = [&first[i].0, &turned[0], &turned[1], &turned[2]];
         let mut best: Option<(usize, usize, usize, u8)> = None; // (far edge, x, y, k)
-        for k in 0..4u8 {
-            let fp = &footprints[i][k as usize];
+        for (k, fp) in fps.iter().enumerate() {
             let limit = best.map_or(g, |b| b.0);
             if let Some((x, y)) = grid.search(fp, limit) {
                 let far = y + fp.h;
                 if best.is_none_or(|b| (far, x) < (b.0, b.1)) {
-                    best = Some((far, x, y, k));
+                    best = Some((far, x, y, k as u8));
                 }
             }
         }
         let (_, x, y, k) = best?;
-        let fp = &footprints[i][k as usize];
-        grid.place(fp, x, y);
+        let fp = fps[k as usize];
+        if k == 0 {
+            grid.place(fp, &first[i].1, x, y);
+        } else {
+            grid.place(fp, &fp.dilated(&kern), x, y);
+        }
         placements[i] = Placement {
             quarter_turns: k,
             min: fp.min,
@@ -561,7 +760,19 @@ pub fn pack_search(
     while hi_s / lo_s > 1.005 {
         let step = (hi_s / lo_s).powf(1.0 / 3.0);
         let (m1, m2) = (lo_s * step, lo_s * step * step);
-        let (p1, p2) = rayon::join(|| pack_at(charts, m1, params), || pack_at(charts, m2, params));
+        // m1's packing is only needed if m2's fails: m2's success stops it (m2 goes first, so a
+        // single thread packs m1 only when m2 failed). The result does not depend on timing.
+        let m2_fits = AtomicBool::new(false);
+        let (p2, p1) = rayon::join(
+            || {
+                let p = pack_at(charts, m2, params);
+                if p.is_some() {
+                    m2_fits.store(true, Ordering::Relaxed);
+                }
+                p
+            },
+            || pack_until(charts, m1, params, Some(&m2_fits)),
+        );
         match (p1, p2) {
             (_, Some(p)) => {
                 lo_s = m2;
@@ -623,5 +834,147 @@ mod tests {
                 assert!(gap >= 2.0, "charts {i} and {j} are {gap} texels apart");
             }
         }
+    }
+
+    /// xorshift64*: a deterministic stream for the random-chart tests.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Random charts: fans of 3–9 triangles around a centre (star-shaped, often concave), thin
+    /// slivers and the odd degenerate segment, 0.5–6 units across.
+    fn random_charts(rng: &mut Rng, n: usize) -> Vec<PackChart> {
+        (0..n)
+            .map(|_| {
+                let size = 0.5 + 5.5 * rng.next() * rng.next();
+                let kind = rng.next();
+                let triangles = if kind < 0.1 {
+                    let a = DVec2::new(rng.next(), rng.next()) * size;
+                    vec![[a, a + DVec2::new(size, 0.3 * size), a + DVec2::new(size, 0.3 * size)]]
+                } else if kind < 0.25 {
+                    let t = 0.02 + 0.1 * rng.next();
+                    vec![[DVec2::ZERO, DVec2::new(size, t * size), DVec2::new(0.3 * size, 0.05)]]
+                } else {
+                    let m = 3 + (rng.next() * 7.0) as usize;
+                    let pts: Vec<DVec2> = (0..m)
+                        .map(|j| {
+                            let a = std::f64::consts::TAU * (j as f64 + 0.8 * rng.next()) / m as f64;
+                            DVec2::new(a.cos(), a.sin()) * size * (0.2 + 0.8 * rng.next())
+                        })
+                        .collect();
+                    (0..m).map(|j| [DVec2::ZERO, pts[j], pts[(j + 1) % m]]).collect()
+                };
+                PackChart { triangles }
+            })
+            .collect()
+    }
+
+    /// The packer's rule, by brute force on plain boolean grids: charts by decreasing dilated
+    /// area, each at the lowest far edge then leftmost x over its four turns, where "fits" is
+    /// checked cell by cell (dilated footprint inside the grid and off every placed solid cell).
+    fn pack_reference(
+        charts: &[PackChart],
+        scale: f64,
+        params: &PackParams,
+    ) -> Option<Vec<(u8, usize, usize)>> {
+        let cell = params.cell as usize;
+        let g = (params.resolution / params.cell) as usize;
+        let kern = kernel(params.padding, params.cell);
+        let bits = |fp: &Footprint, map: &[u64]| -> Vec<(usize, usize)> {
+            let mut v = Vec::new();
+            for y in 0..fp.h {
+                for x in 0..fp.w {
+                    if map[y * fp.wpr + x / 64] >> (x % 64) & 1 == 1 {
+                        v.push((x, y));
+                    }
+                }
+            }
+            v
+        };
+        type Cells = Vec<(usize, usize)>;
+        let fps: Vec<Vec<(Footprint, Cells, Cells)>> = charts
+            .iter()
+            .map(|c| {
+                (0..4u8)
+                    .map(|k| {
+                        let fp = Footprint::new(c, scale, k, cell, &kern);
+                        let (s, d) = (bits(&fp, &fp.solid), bits(&fp, &fp.dilated(&kern)));
+                        (fp, s, d)
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..charts.len()).collect();
+        order.sort_by_key(|&i| (std::cmp::Reverse(fps[i][0].2.len()), i));
+        let mut occ = vec![false; g * g];
+        let mut out = vec![(0, 0, 0); charts.len()];
+        for &i in &order {
+            let mut best: Option<(usize, usize, usize, u8)> = None;
+            for k in 0..4u8 {
+                let (fp, _, dil) = &fps[i][k as usize];
+                if fp.w > g || fp.h > g {
+                    continue;
+                }
+                'pos: for y in 0..=g - fp.h {
+                    for x in 0..=g - fp.w {
+                        if dil.iter().all(|&(dx, dy)| !occ[(y + dy) * g + x + dx]) {
+                            let far = y + fp.h;
+                            if best.is_none_or(|b| (far, x) < (b.0, b.1)) {
+                                best = Some((far, x, y, k));
+                            }
+                            break 'pos;
+                        }
+                    }
+                }
+            }
+            let (_, x, y, k) = best?;
+            for &(sx, sy) in &fps[i][k as usize].1 {
+                occ[(y + sy) * g + x + sx] = true;
+            }
+            out[i] = (k, x, y);
+        }
+        Some(out)
+    }
+
+    #[test]
+    fn fast_search_places_where_brute_force_does() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut placed = 0;
+        for round in 0..24 {
+            let charts = random_charts(&mut rng, 6 + round % 5 * 6);
+            let params = PackParams {
+                resolution: [128, 192, 256][round % 3],
+                padding: [0, 1, 2, 4][round % 4],
+                cell: if round % 6 == 5 { 4 } else { 1 },
+            };
+            for scale in [4.0, 7.0, 11.0] {
+                let fast = pack_at(&charts, scale, &params);
+                let slow = pack_reference(&charts, scale, &params);
+                assert_eq!(fast.is_some(), slow.is_some(), "round {round} scale {scale}: fit differs");
+                let (Some(fast), Some(slow)) = (fast, slow) else { continue };
+                for (i, (f, s)) in fast.iter().zip(&slow).enumerate() {
+                    let fp = Footprint::new(
+                        &charts[i],
+                        scale,
+                        f.quarter_turns,
+                        params.cell as usize,
+                        &kernel(params.padding, params.cell),
+                    );
+                    let (x, y) = (
+                        f.offset.x as usize / params.cell as usize - fp.pad.0,
+                        f.offset.y as usize / params.cell as usize - fp.pad.1,
+                    );
+                    assert_eq!((f.quarter_turns, x, y), *s, "round {round} scale {scale} chart {i}");
+                }
+                placed += fast.len();
+            }
+        }
+        assert!(placed > 300, "too few packings succeeded to mean anything ({placed} charts)");
     }
 }
