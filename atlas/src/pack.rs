@@ -23,15 +23,15 @@
 //! footprint's rows in a spread-out order until the word empties, and only surviving positions get
 //! the exact test. The result is exactly the brute-force first fit (a test packs random charts
 //! both ways). The texel density is either given or found by a bracketing and trisection search
-//! (two packings in parallel per round; the lower one stops once the upper one fits, its result
-//! being unused then) for the largest density at which every chart fits.
+//! for the largest density at which every chart fits (per round the upper inner point, and the
+//! lower one only if the upper one does not fit). Packings run one at a time, parallel inside
+//! (the charts' footprints are built on the pool's threads).
 //! Based on: the rasterized packers of xatlas (Castaño, Young) and Lévy et al. 2002 (§6, "Tetris"
 //! packing), with the free-run masks as a bit-parallel first-fit search. Cost per packing attempt:
 //! O(charts × G × rows-tested / 64) word operations in the worst case, usually far less.
 
 use glam::DVec2;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A chart ready to pack: its UV triangles (input length units, v up), rotated to its
 /// minimum-area bounding box.
@@ -137,51 +137,64 @@ fn rasterize(
     out: &mut [u64],
 ) {
     const EPS: f64 = 1e-3; // texels: covers f32 rounding of the final UVs
+                           // Plain comparisons (one instruction each; the inputs are finite).
+    let lo = |a: f64, b: f64| if a < b { a } else { b };
+    let hi = |a: f64, b: f64| if a > b { a } else { b };
+    let inv = 1.0 / cell; // exact: cells are 1 or 4 texels
     for t in tris {
         let mut v = t.map(|p| rotate(p, k) * scale - min);
-        v.sort_by(|a, b| a.y.total_cmp(&b.y));
+        if v[1].y < v[0].y {
+            v.swap(0, 1);
+        }
+        if v[2].y < v[1].y {
+            v.swap(1, 2);
+            if v[1].y < v[0].y {
+                v.swap(0, 1);
+            }
+        }
         let [v0, v1, v2] = v;
-        let (ylo, yhi) = (v0.y - EPS, v2.y + EPS);
-        let y0 = floor_usize(ylo / cell);
-        let y1 = floor_usize(yhi / cell).min(h - 1);
+        let y0 = floor_usize((v0.y - EPS) * inv);
+        let y1 = floor_usize((v2.y + EPS) * inv).min(h - 1);
         // The triangle's cross-section at height yl: the long edge v0-v2 and the short edge
         // (v0-v1 below v1, v1-v2 above); a flat triangle is its x-range.
         let flat = !(v2.y > v0.y);
         let slope = |a: DVec2, b: DVec2| (b.x - a.x) / (b.y - a.y);
         let (sl, sa, sb) = (slope(v0, v2), slope(v0, v1), slope(v1, v2));
+        let upper_flat = !(v2.y > v1.y);
         let cross = |yl: f64| {
             let xl = v0.x + (yl - v0.y) * sl;
             let xs = if yl < v1.y {
                 v0.x + (yl - v0.y) * sa
-            } else if v2.y > v1.y {
-                v1.x + (yl - v1.y) * sb
-            } else {
+            } else if upper_flat {
                 v1.x
+            } else {
+                v1.x + (yl - v1.y) * sb
             };
-            (xl.min(xs), xl.max(xs))
+            (lo(xl, xs), hi(xl, xs))
         };
+        let (fx0, fx1) = (lo(lo(v0.x, v1.x), v2.x), hi(hi(v0.x, v1.x), v2.x));
         for y in y0..=y1 {
             // The strip, clipped to the triangle's y-range: its part of the triangle is convex,
             // so its x-extent is that of the two cut lines and of v1 when inside.
-            let s0 = (y as f64 * cell - EPS).max(v0.y);
-            let s1 = ((y + 1) as f64 * cell + EPS).min(v2.y);
+            let s0 = hi(y as f64 * cell - EPS, v0.y);
+            let s1 = lo((y + 1) as f64 * cell + EPS, v2.y);
             if s0 > s1 {
                 continue;
             }
             let (xmin, xmax) = if flat {
-                (v0.x.min(v1.x).min(v2.x), v0.x.max(v1.x).max(v2.x))
+                (fx0, fx1)
             } else {
                 let (a0, a1) = cross(s0);
                 let (b0, b1) = cross(s1);
-                let (mut lo, mut hi) = (a0.min(b0), a1.max(b1));
+                let (mut l, mut h) = (lo(a0, b0), hi(a1, b1));
                 if v1.y >= s0 && v1.y <= s1 {
-                    lo = lo.min(v1.x);
-                    hi = hi.max(v1.x);
+                    l = lo(l, v1.x);
+                    h = hi(h, v1.x);
                 }
-                (lo, hi)
+                (l, h)
             };
-            let x0 = floor_usize((xmin - EPS) / cell);
-            let x1 = floor_usize((xmax + EPS) / cell).min(w - 1);
+            let x0 = floor_usize((xmin - EPS) * inv);
+            let x1 = floor_usize((xmax + EPS) * inv).min(w - 1);
             let row = &mut out[(y + pad.1) * wpr..(y + pad.1 + 1) * wpr];
             set_span(row, x0 + pad.0, x1.max(x0) + pad.0);
         }
@@ -257,6 +270,36 @@ impl Footprint {
         let wpr = self.wpr;
         let mut out = vec![0u64; wpr * self.h];
         let rmax = kernel[0];
+        if self.w <= 128 {
+            // Rows as u128 (the dilation stays inside the frame, so nothing is shifted out).
+            let row = |b: &[u64], y: usize| {
+                b[y * wpr] as u128 | (b.get(y * wpr + 1).copied().unwrap_or(0) as u128) << 64
+            };
+            let mut rows = vec![0u128; self.h];
+            for sy in self.pad.1..self.h - self.pad.1 {
+                let v = row(&self.solid, sy);
+                if v == 0 {
+                    continue;
+                }
+                // Radii grow towards dy = 0: widen one row's dilation step by step.
+                let (mut g, mut r) = (v, 0);
+                for (ady, &ra) in kernel.iter().enumerate().rev() {
+                    while r < ra {
+                        r += 1;
+                        g |= v << r | v >> r;
+                    }
+                    rows[sy - ady] |= g;
+                    rows[sy + ady] |= g;
+                }
+            }
+            for (y, &v) in rows.iter().enumerate() {
+                out[y * wpr] = v as u64;
+                if wpr > 1 {
+                    out[y * wpr + 1] = (v >> 64) as u64;
+                }
+            }
+            return out;
+        }
         // grown[r]: the source row dilated horizontally by r, for r = 0..=rmax.
         let mut grown = vec![0u64; wpr * (rmax + 1)];
         for sy in self.pad.1..self.h - self.pad.1 {
@@ -639,17 +682,6 @@ fn chart_extent(chart: &PackChart) -> f64 {
 
 /// Packs every chart at `scale` texels per unit; None if some chart does not fit.
 pub fn pack_at(charts: &[PackChart], scale: f64, params: &PackParams) -> Option<Vec<Placement>> {
-    pack_until(charts, scale, params, None)
-}
-
-/// [`pack_at`], given up (None) as soon as `abort` is set: a packing whose result is no longer
-/// needed stops between two charts.
-fn pack_until(
-    charts: &[PackChart],
-    scale: f64,
-    params: &PackParams,
-    abort: Option<&AtomicBool>,
-) -> Option<Vec<Placement>> {
     let cell = params.cell as usize;
     let g = (params.resolution / params.cell) as usize;
     let kern = kernel(params.padding, params.cell);
@@ -680,12 +712,9 @@ fn pack_until(
     let mut placements =
         vec![Placement { quarter_turns: 0, min: DVec2::ZERO, offset: DVec2::ZERO }; charts.len()];
     for &i in &order {
-        if abort.is_some_and(|a| a.load(Ordering::Relaxed)) {
-            return None;
-        }
-        let turned: [Footprint; 3] =
-            std::array::from_fn(|k| Footprint::new(&charts[i], scale, k as u8 + 1, cell, &kern));
-        let fps = [&first[i].0, &turned[0], &turned[1], &turned[2]];
+        let turn = |k: u8| Footprint::new(&charts[i], scale, k, cell, &kern);
+        let (t1, (t2, t3)) = rayon::join(|| turn(1), || rayon::join(|| turn(2), || turn(3)));
+        let fps = [&first[i].0, &t1, &t2, &t3];
         let mut best: Option<(usize, usize, usize, u8)> = None; // (far edge, x, y, k)
         for (k, fp) in fps.iter().enumerate() {
             let limit = best.map_or(g, |b| b.0);
@@ -756,34 +785,21 @@ pub fn pack_search(
     }
     let (mut lo_s, mut lo_p) = lo?;
     let mut hi_s = hi.unwrap_or(upper);
-    // Trisection with both inner points packed in parallel (deterministic: each packing is).
+    // Trisection: the upper inner point first, the lower one only when the upper one does not fit
+    // (otherwise its packing would go unused). One packing at a time, each parallel inside: two
+    // packings side by side on a loaded machine mostly waited for each other.
     while hi_s / lo_s > 1.005 {
         let step = (hi_s / lo_s).powf(1.0 / 3.0);
         let (m1, m2) = (lo_s * step, lo_s * step * step);
-        // m1's packing is only needed if m2's fails: m2's success stops it (m2 goes first, so a
-        // single thread packs m1 only when m2 failed). The result does not depend on timing.
-        let m2_fits = AtomicBool::new(false);
-        let (p2, p1) = rayon::join(
-            || {
-                let p = pack_at(charts, m2, params);
-                if p.is_some() {
-                    m2_fits.store(true, Ordering::Relaxed);
-                }
-                p
-            },
-            || pack_until(charts, m1, params, Some(&m2_fits)),
-        );
-        match (p1, p2) {
-            (_, Some(p)) => {
-                lo_s = m2;
-                lo_p = p;
-            }
-            (Some(p), None) => {
-                lo_s = m1;
-                lo_p = p;
-                hi_s = m2;
-            }
-            (None, None) => hi_s = m1,
+        if let Some(p) = pack_at(charts, m2, params) {
+            lo_s = m2;
+            lo_p = p;
+        } else if let Some(p) = pack_at(charts, m1, params) {
+            lo_s = m1;
+            lo_p = p;
+            hi_s = m2;
+        } else {
+            hi_s = m1;
         }
     }
     Some((lo_s, lo_p))
