@@ -3,7 +3,12 @@
 //! (xatlas on its own W × H atlas). Prints a Markdown table for BENCHMARKS.md and writes an SVG of
 //! wall time against utilization over kiln's chart-flatness setting (`max_normal_deviation`).
 //!
-//! `cargo run --release -p kiln-atlas --example atlas_bench -- [--svg benches/atlas.svg] [--skip-xatlas] [mesh ...]`
+//! Times: each side runs `--repeat` times (default 3; xatlas stops repeating after a run over
+//! 10 s) and the table shows the best wall time of `generate` and the least CPU time (all
+//! threads), since the machine is shared and a single run can be stretched several-fold by other
+//! jobs; the speed-up is the ratio of the best wall times from the same run.
+//!
+//! `cargo run --release -p kiln-atlas --example atlas_bench -- [--svg benches/atlas.svg] [--skip-xatlas] [--repeat N] [mesh ...]`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -20,11 +25,24 @@ struct Row {
     linf: f64,
     charts: f64,
     seconds: f64,
+    cpu: f64,
     overlaps: f64,
     mirrored: f64,
 }
 
-fn measure(python: &std::path::Path, path: &std::path::Path, res: &str, seconds: f64) -> Row {
+/// CPU time of this process so far (seconds, all threads): the sum of the per-thread run times in
+/// `/proc/self/task/*/schedstat` (nanoseconds); NaN where that is not available.
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
+    let mut ns = 0u64;
+    for t in tasks.flatten() {
+        let stat = std::fs::read_to_string(t.path().join("schedstat")).unwrap_or_default();
+        ns += stat.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+    }
+    ns as f64 * 1e-9
+}
+
+fn measure(python: &std::path::Path, path: &std::path::Path, res: &str, (seconds, cpu): (f64, f64)) -> Row {
     let m = common::metrics_at(python, path, res, 4);
     let f = |a: &str, b: &str| m[a][b].as_f64().unwrap_or(f64::NAN);
     Row {
@@ -33,6 +51,7 @@ fn measure(python: &std::path::Path, path: &std::path::Path, res: &str, seconds:
         linf: f("stretch", "linf"),
         charts: m["charts"].as_f64().unwrap_or(f64::NAN),
         seconds,
+        cpu,
         overlaps: f("overlap", "triangle_pairs_same_chart") + f("overlap", "triangle_pairs_cross_chart"),
         mirrored: m["charts_mirrored"].as_f64().unwrap_or(f64::NAN),
     }
@@ -46,6 +65,11 @@ fn main() {
         args.remove(i);
     }
     let skip_xatlas = args.iter().position(|a| a == "--skip-xatlas").map(|i| args.remove(i)).is_some();
+    let mut repeat = 3usize;
+    if let Some(i) = args.iter().position(|a| a == "--repeat") {
+        repeat = args.remove(i + 1).parse::<usize>().expect("--repeat N").max(1);
+        args.remove(i);
+    }
     let dir = common::fixtures().expect("../shared/fixtures/meshes");
     let python = common::python().expect(".venv/bin/python or KILN_PYTHON");
     let meshes: Vec<String> = if args.is_empty() {
@@ -58,7 +82,7 @@ fn main() {
     let tmp = std::env::temp_dir().join(format!("kiln-atlas-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     let mut table = String::from(
-        "| mesh | tris | kiln s | xatlas s | speed-up | kiln util | xatlas util | kiln L2 | xatlas L2 | kiln L∞ | xatlas L∞ | kiln charts | xatlas charts | kiln overlaps / mirrored | xatlas overlaps / mirrored |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| mesh | tris | kiln s | xatlas s | speed-up | kiln CPU s | xatlas CPU s | kiln util | xatlas util | kiln L2 | xatlas L2 | kiln L∞ | xatlas L∞ | kiln charts | xatlas charts | kiln overlaps / mirrored | xatlas overlaps / mirrored |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut sweep: Vec<(f64, f64, f64)> = Vec::new(); // (deviation, total seconds, mean util)
     let deviations = [0.05, 0.1, 0.2, 0.35, 0.5];
@@ -68,37 +92,55 @@ fn main() {
         let mesh = common::load_obj(&src);
         let input =
             AtlasInput { positions: &mesh.positions, indices: &mesh.indices, normals: None, uvs: None };
-        let t = Instant::now();
-        let atlas = generate(&input, &AtlasOptions::default()).expect("atlas");
-        let ks = t.elapsed().as_secs_f64();
+        let (mut ks, mut kc) = (f64::INFINITY, f64::INFINITY);
+        let mut atlas = None;
+        for _ in 0..repeat {
+            let (t, c) = (Instant::now(), cpu_seconds());
+            let a = generate(&input, &AtlasOptions::default()).expect("atlas");
+            ks = ks.min(t.elapsed().as_secs_f64());
+            kc = kc.min(cpu_seconds() - c);
+            atlas = Some(a);
+        }
+        let atlas = atlas.expect("one run");
         let kobj = tmp.join(format!("{name}.kiln.obj"));
         common::write_obj(&kobj, &mesh.positions, &atlas);
-        let k = measure(&python, &kobj, "1024", ks);
+        let k = measure(&python, &kobj, "1024", (ks, kc));
         let x = if skip_xatlas {
             None
         } else {
             let xobj = tmp.join(format!("{name}.xatlas.obj"));
-            let out = Command::new(&python)
-                .arg("-c")
-                .arg(common::XATLAS_SCRIPT)
-                .arg(&src)
-                .arg(&xobj)
-                .output()
-                .expect("xatlas");
-            let info: serde_json::Value = serde_json::from_slice(&out.stdout).expect("xatlas JSON");
-            let res = format!("{}x{}", info["width"], info["height"]);
-            Some(measure(&python, &xobj, &res, info["seconds"].as_f64().unwrap_or(f64::NAN)))
+            let (mut xs, mut xc, mut res) = (f64::INFINITY, f64::INFINITY, String::new());
+            for _ in 0..repeat {
+                let out = Command::new(&python)
+                    .arg("-c")
+                    .arg(common::XATLAS_SCRIPT)
+                    .arg(&src)
+                    .arg(&xobj)
+                    .output()
+                    .expect("xatlas");
+                let info: serde_json::Value = serde_json::from_slice(&out.stdout).expect("xatlas JSON");
+                res = format!("{}x{}", info["width"], info["height"]);
+                let s = info["seconds"].as_f64().unwrap_or(f64::NAN);
+                xs = xs.min(s);
+                xc = xc.min(info["cpu_seconds"].as_f64().unwrap_or(f64::NAN));
+                if s > 10.0 {
+                    break;
+                }
+            }
+            Some(measure(&python, &xobj, &res, (xs, xc)))
         };
         let xs = |f: fn(&Row) -> f64, digits: usize| {
             x.as_ref().map_or("-".to_string(), |r| format!("{:.*}", digits, f(r)))
         };
         writeln!(
             table,
-            "| {name} | {} | {:.2} | {} | {} | {:.3} | {} | {:.4} | {} | {:.2} | {} | {} | {} | {} / {} | {} |",
+            "| {name} | {} | {:.3} | {} | {} | {:.3} | {} | {:.3} | {} | {:.4} | {} | {:.2} | {} | {} | {} | {} / {} | {} |",
             mesh.indices.len(),
             k.seconds,
-            xs(|r| r.seconds, 2),
-            x.as_ref().map_or("-".to_string(), |r| format!("{:.1}×", r.seconds / k.seconds)),
+            xs(|r| r.seconds, 3),
+            x.as_ref().map_or("-".to_string(), |r| format!("{:.2}×", r.seconds / k.seconds)),
+            k.cpu,
+            xs(|r| r.cpu, 3),
             k.util,
             xs(|r| r.util, 3),
             k.l2,
@@ -112,7 +154,13 @@ fn main() {
             x.as_ref().map_or("-".to_string(), |r| format!("{} / {}", r.overlaps, r.mirrored)),
         )
         .unwrap();
-        eprintln!("{name}: kiln {:.2} s util {:.3}", k.seconds, k.util);
+        eprintln!(
+            "{name}: kiln {:.3} s ({:.3} CPU s), xatlas {} s, util {:.3}",
+            k.seconds,
+            k.cpu,
+            xs(|r| r.seconds, 3),
+            k.util
+        );
         for (i, &dev) in deviations.iter().enumerate() {
             let mut o = AtlasOptions::default();
             o.charts.max_normal_deviation = dev;

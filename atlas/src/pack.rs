@@ -75,7 +75,8 @@ struct Footprint {
     rows: Vec<RowTest>,
     /// Longest solid run length per frame row (0 for an empty row).
     run_len: Vec<usize>,
-    /// Indices into `rows`: the longest runs first, for the per-row length filter.
+    /// Indices into `rows` of the `LENGTH_FILTER_ROWS` longest runs, longest first (the per-row
+    /// length filter's rows).
     by_length: Vec<usize>,
     /// Run tests of the footprint eroded vertically by `BAND` rows (row r = AND of solid rows
     /// r − BAND + 1 ..= r): where it does not fit at y, the footprint fits at none of y .. y + BAND.
@@ -231,14 +232,29 @@ impl Footprint {
         let wpr = w.div_ceil(64) + 1;
         let mut solid = vec![0u64; wpr * h];
         rasterize(&chart.triangles, k, scale, min, cellf, (cw, ch), wpr, (rx, ry), &mut solid);
+        // (The padding rows above and below are empty.)
         let runs: Vec<(usize, usize)> =
-            (0..h).map(|y| longest_run(&solid[y * wpr..(y + 1) * wpr], w)).collect();
+            (0..h)
+                .map(|y| {
+                    if y < ry || y >= ry + ch {
+                        (0, 0)
+                    } else {
+                        longest_run(&solid[y * wpr..(y + 1) * wpr], w)
+                    }
+                })
+                .collect();
         let run_len: Vec<usize> = runs.iter().map(|r| r.1).collect();
         let filled: Vec<usize> = (0..h).filter(|&y| run_len[y] > 0).collect();
         let rows: Vec<RowTest> =
             spread_order(filled.len()).map(|j| RowTest::new(filled[j], runs[filled[j]])).collect();
+        // Only the first LENGTH_FILTER_ROWS are used: select them, then sort those.
         let mut by_length: Vec<usize> = (0..rows.len()).collect();
-        by_length.sort_by_key(|&i| (std::cmp::Reverse(rows[i].len), rows[i].row));
+        let key = |&i: &usize| (std::cmp::Reverse(rows[i].len), rows[i].row);
+        if by_length.len() > LENGTH_FILTER_ROWS {
+            by_length.select_nth_unstable_by_key(LENGTH_FILTER_ROWS - 1, key);
+            by_length.truncate(LENGTH_FILTER_ROWS);
+        }
+        by_length.sort_unstable_by_key(key);
         let band_rows = BAND;
         let mut band = Vec::new();
         if band_rows > 1 && ch >= 2 * band_rows {
@@ -438,12 +454,16 @@ struct Grid {
     levels: usize,
     /// Longest free run per row.
     max_run: Vec<usize>,
+    /// Where that run starts (cells outside it changing cannot shorten it).
+    max_start: Vec<usize>,
 }
 
 impl Grid {
-    fn new(g: usize) -> Grid {
+    /// An empty grid of `g` × `g` cells whose free-run masks go up to runs of `longest` cells
+    /// (longer run tests are composed of several, see `run_word`).
+    fn new(g: usize, longest: usize) -> Grid {
         let wpr = g.div_ceil(64) + 1;
-        let levels = (usize::BITS - g.leading_zeros()) as usize + 1;
+        let levels = (usize::BITS - longest.clamp(1, g).leading_zeros()) as usize;
         let mut grid = Grid {
             g,
             wpr,
@@ -451,13 +471,22 @@ impl Grid {
             runs: vec![0; wpr * g * levels],
             levels,
             max_run: vec![g; g],
+            max_start: vec![0; g],
         };
-        grid.refresh_row(0, 0, g - 1);
-        let stride = levels * wpr;
-        for y in 1..g {
-            grid.runs.copy_within(0..stride, y * stride);
-        }
+        grid.reset();
         grid
+    }
+
+    /// Empties the grid (keeping its allocation: a fresh one per packing cost page faults).
+    fn reset(&mut self) {
+        self.blocked.fill(0);
+        self.max_run.fill(self.g);
+        self.max_start.fill(0);
+        self.refresh_row(0, 0, self.g - 1);
+        let stride = self.levels * self.wpr;
+        for y in 1..self.g {
+            self.runs.copy_within(0..stride, y * stride);
+        }
     }
 
     /// Recomputes row y's free-run masks after cells `x0..=x1` changed (runs starting left of x0
@@ -492,13 +521,21 @@ impl Grid {
                 break;
             }
         }
-        let level0 = &self.runs[base..base + wpr];
-        self.max_run[y] = longest_run(level0, self.g).1;
+        // Cells only ever get blocked, so runs only shrink: the longest one stays the longest
+        // unless the change touched it.
+        let (start, len) = (self.max_start[y], self.max_run[y]);
+        if len > 0 && x0 < start + len && x1 >= start {
+            let level0 = &self.runs[base..base + wpr];
+            (self.max_start[y], self.max_run[y]) = longest_run(level0, self.g);
+        }
     }
 
     /// Word `i` of the positions x (of the footprint frame at row y) where the run of `t` is free.
     #[inline]
     fn run_word(&self, y: usize, t: &RowTest, i: usize) -> u64 {
+        if t.k >= self.levels {
+            return self.long_run_word(y, t, i);
+        }
         let base = ((y + t.row) * self.levels + t.k) * self.wpr;
         let lvl = &self.runs[base..base + self.wpr];
         let a = shr_at(lvl, i, t.off);
@@ -506,6 +543,24 @@ impl Grid {
             a
         } else {
             a & shr_at(lvl, i, t.off + t.rest)
+        }
+    }
+
+    /// `run_word` for a run longer than the top level: top-level masks every 2^top cells.
+    #[cold]
+    fn long_run_word(&self, y: usize, t: &RowTest, i: usize) -> u64 {
+        let top = self.levels - 1;
+        let base = ((y + t.row) * self.levels + top) * self.wpr;
+        let lvl = &self.runs[base..base + self.wpr];
+        let last = t.off + t.len - (1 << top);
+        let mut m = u64::MAX;
+        let mut o = t.off;
+        loop {
+            m &= shr_at(lvl, i, o.min(last));
+            if o >= last {
+                return m;
+            }
+            o += 1 << top;
         }
     }
 
@@ -682,6 +737,16 @@ fn chart_extent(chart: &PackChart) -> f64 {
 
 /// Packs every chart at `scale` texels per unit; None if some chart does not fit.
 pub fn pack_at(charts: &[PackChart], scale: f64, params: &PackParams) -> Option<Vec<Placement>> {
+    pack_with(&mut None, charts, scale, params)
+}
+
+/// [`pack_at`] on a grid kept across calls (allocated by the first).
+fn pack_with(
+    grid: &mut Option<Grid>,
+    charts: &[PackChart],
+    scale: f64,
+    params: &PackParams,
+) -> Option<Vec<Placement>> {
     let cell = params.cell as usize;
     let g = (params.resolution / params.cell) as usize;
     let kern = kernel(params.padding, params.cell);
@@ -708,12 +773,23 @@ pub fn pack_at(charts: &[PackChart], scale: f64, params: &PackParams) -> Option<
         .collect();
     let mut order: Vec<usize> = (0..charts.len()).collect();
     order.sort_by_key(|&i| (std::cmp::Reverse(first[i].2), i));
-    let mut grid = Grid::new(g);
+    // No solid row is longer than a chart's extent in cells (+2 for the conservative cover): the
+    // grid's free-run masks need go no further.
+    let longest =
+        charts.iter().map(|c| (chart_extent(c) * scale / cell as f64 + 0.01) as usize + 2).max().unwrap_or(1);
+    let levels = (usize::BITS - longest.clamp(1, g).leading_zeros()) as usize;
+    let grid = match grid {
+        Some(grid) if grid.g == g && grid.levels == levels => {
+            grid.reset();
+            grid
+        }
+        _ => grid.insert(Grid::new(g, longest)),
+    };
     let mut placements =
         vec![Placement { quarter_turns: 0, min: DVec2::ZERO, offset: DVec2::ZERO }; charts.len()];
     for &i in &order {
         let turn = |k: u8| Footprint::new(&charts[i], scale, k, cell, &kern);
-        let (t1, (t2, t3)) = rayon::join(|| turn(1), || rayon::join(|| turn(2), || turn(3)));
+        let (t1, t2, t3) = (turn(1), turn(2), turn(3));
         let fps = [&first[i].0, &t1, &t2, &t3];
         let mut best: Option<(usize, usize, usize, u8)> = None; // (far edge, x, y, k)
         for (k, fp) in fps.iter().enumerate() {
@@ -757,12 +833,13 @@ pub fn pack_search(
     if longest > 0.0 && total_area <= 1e-12 * longest * longest {
         upper = upper.min(r / longest);
     }
+    let mut grid = None;
     let mut guess = upper * 0.8;
     let mut lo: Option<(f64, Vec<Placement>)> = None;
     let mut hi: Option<f64> = None;
     // Bracket.
     for _ in 0..60 {
-        match pack_at(charts, guess, params) {
+        match pack_with(&mut grid, charts, guess, params) {
             Some(p) => {
                 lo = Some((guess, p));
                 if hi.is_some() {
@@ -791,10 +868,10 @@ pub fn pack_search(
     while hi_s / lo_s > 1.005 {
         let step = (hi_s / lo_s).powf(1.0 / 3.0);
         let (m1, m2) = (lo_s * step, lo_s * step * step);
-        if let Some(p) = pack_at(charts, m2, params) {
+        if let Some(p) = pack_with(&mut grid, charts, m2, params) {
             lo_s = m2;
             lo_p = p;
-        } else if let Some(p) = pack_at(charts, m1, params) {
+        } else if let Some(p) = pack_with(&mut grid, charts, m1, params) {
             lo_s = m1;
             lo_p = p;
             hi_s = m2;
@@ -956,6 +1033,37 @@ mod tests {
             out[i] = (k, x, y);
         }
         Some(out)
+    }
+
+    #[test]
+    fn run_masks_longer_than_the_top_level_are_composed() {
+        // A grid with masks up to runs of 8 answers tests of longer runs like a full one.
+        let g = 200;
+        let (mut short, mut full) = (Grid::new(g, 8), Grid::new(g, g));
+        let mut rng = Rng(7);
+        for grid in [&mut short, &mut full] {
+            let mut r = Rng(11);
+            for y in 0..4 {
+                for _ in 0..6 {
+                    let x = (r.next() * g as f64) as usize;
+                    grid.blocked[y * grid.wpr + x / 64] |= 1 << (x % 64);
+                }
+                grid.refresh_row(y, 0, g - 1);
+            }
+        }
+        let mut nonzero = 0;
+        for _ in 0..200 {
+            let len = 1 + (rng.next() * 60.0) as usize;
+            let off = (rng.next() * 20.0) as usize;
+            let t = RowTest::new((rng.next() * 4.0) as usize, (off, len));
+            for i in 0..(g - off - len) / 64 + 1 {
+                let (a, b) = (short.run_word(0, &t, i), full.run_word(0, &t, i));
+                assert_eq!(a, b, "run {off}+{len} word {i}");
+                nonzero += (a != 0) as usize;
+            }
+        }
+        assert!(nonzero > 20, "the rows were too full to test anything ({nonzero})");
+        assert!(short.levels < full.levels);
     }
 
     #[test]

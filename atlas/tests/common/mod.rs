@@ -103,7 +103,8 @@ pub fn metrics_at(python: &Path, mesh: &Path, resolution: &str, padding: u32) ->
 
 /// The PyPI xatlas run the comparisons use: `python -c XATLAS_SCRIPT in.obj out.obj` unwraps with
 /// xatlas at 1024 / padding 4 (no brute force), writes its atlas as OBJ and prints
-/// `{"width", "height", "seconds"}` (seconds: `generate` alone).
+/// `{"width", "height", "seconds", "cpu_seconds"}` (`generate` alone: wall, and CPU time of the
+/// process's threads).
 pub const XATLAS_SCRIPT: &str = r#"
 import json, sys, time
 import numpy as np, xatlas
@@ -120,11 +121,12 @@ for line in open(src):
 pos = np.asarray(pos, dtype=np.float32); faces = np.asarray(faces, dtype=np.uint32)
 atlas = xatlas.Atlas(); atlas.add_mesh(pos, faces)
 pack = xatlas.PackOptions(); pack.resolution = 1024; pack.padding = 4; pack.bruteForce = False
-t = time.perf_counter(); atlas.generate(pack_options=pack); dt = time.perf_counter() - t
+t = time.perf_counter(); c = time.process_time(); atlas.generate(pack_options=pack)
+dt = time.perf_counter() - t; dc = time.process_time() - c
 vmap, ind, uv = atlas[0]
 with open(dst, 'w') as out:
     for v in pos[vmap]: out.write('v %r %r %r\n' % tuple(float(c) for c in v))
     for t in uv: out.write('vt %r %r\n' % (float(t[0]), 1.0 - float(t[1])))
     for f in ind + 1: out.write('f %d/%d %d/%d %d/%d\n' % (f[0], f[0], f[1], f[1], f[2], f[2]))
-print(json.dumps({'width': atlas.width, 'height': atlas.height, 'seconds': dt}))
+print(json.dumps({'width': atlas.width, 'height': atlas.height, 'seconds': dt, 'cpu_seconds': dc}))
 "#;
