@@ -75,9 +75,9 @@ struct Footprint {
     rows: Vec<RowTest>,
     /// Longest solid run length per frame row (0 for an empty row).
     run_len: Vec<usize>,
-    /// Indices into `rows` of the `LENGTH_FILTER_ROWS` longest runs, longest first (the per-row
-    /// length filter's rows).
-    by_length: Vec<usize>,
+    /// Indices into `rows` of the per-row length filter's rows: the longest run, then the first
+    /// of the spread-out order (`LENGTH_FILTER_ROWS` in all).
+    filter_rows: Vec<usize>,
     /// Run tests of the footprint eroded vertically by `BAND` rows (row r = AND of solid rows
     /// r − BAND + 1 ..= r): where it does not fit at y, the footprint fits at none of y .. y + BAND.
     band: Vec<RowTest>,
@@ -247,14 +247,12 @@ impl Footprint {
         let filled: Vec<usize> = (0..h).filter(|&y| run_len[y] > 0).collect();
         let rows: Vec<RowTest> =
             spread_order(filled.len()).map(|j| RowTest::new(filled[j], runs[filled[j]])).collect();
-        // Only the first LENGTH_FILTER_ROWS are used: select them, then sort those.
-        let mut by_length: Vec<usize> = (0..rows.len()).collect();
+        let mut filter_rows: Vec<usize> = (0..rows.len()).collect();
         let key = |&i: &usize| (std::cmp::Reverse(rows[i].len), rows[i].row);
-        if by_length.len() > LENGTH_FILTER_ROWS {
-            by_length.select_nth_unstable_by_key(LENGTH_FILTER_ROWS - 1, key);
-            by_length.truncate(LENGTH_FILTER_ROWS);
+        if let Some(l) = (0..rows.len()).min_by_key(key) {
+            filter_rows.swap(0, l);
         }
-        by_length.sort_unstable_by_key(key);
+        filter_rows.truncate(LENGTH_FILTER_ROWS);
         let band_rows = BAND;
         let mut band = Vec::new();
         if band_rows > 1 && ch >= 2 * band_rows {
@@ -277,7 +275,7 @@ impl Footprint {
                 .collect();
             band = spread_order(eroded.len()).map(|j| RowTest::new(eroded[j].0, eroded[j].1)).collect();
         }
-        Footprint { w, h, wpr, solid, rows, run_len, by_length, band, min, pad: (rx, ry) }
+        Footprint { w, h, wpr, solid, rows, run_len, filter_rows, band, min, pad: (rx, ry) }
     }
 
     /// The solid bitmap dilated by the padding kernel: row y gets every solid row y + dy shifted by
@@ -433,8 +431,9 @@ fn longest_run(row: &[u64], w: usize) -> (usize, usize) {
     best
 }
 
-/// How many of a footprint's longest rows the per-row length filter checks before the positional
-/// test (the filter's value is in the jumps over y it allows; past a few rows it mostly passes).
+/// How many of a footprint's rows (its longest, then spread-out ones) the per-row length filter
+/// checks before the positional test (the filter's value is in the jumps over y it allows; past a
+/// few rows it mostly passes).
 const LENGTH_FILTER_ROWS: usize = 16;
 
 /// Rows of the vertical erosion behind the band filter (see `Footprint::band`); footprints lower
@@ -608,10 +607,11 @@ impl Grid {
 
     /// First fit (lowest y, then lowest x) of the footprint's frame with `y + fp.h <= y_limit`.
     ///
-    /// Per row y: a length filter (each of the longest solid rows needs a free run as long in its
-    /// atlas row; a failure at atlas row Y rules out every y' that puts a longer row on Y, so y
-    /// jumps), then per word of 64 positions the AND of the rows' free-run masks (stopping at the
-    /// first row that empties it), then the exact test at the surviving positions, lowest first.
+    /// Per row y: a length filter (each of a few solid rows needs a free run as long in its atlas
+    /// row; a failure at atlas row Y rules out every y' that puts a longer row on Y, so y jumps),
+    /// the band filter (the 8-row erosion blocked at y rules out y .. y + 8), then per word of 64
+    /// positions the AND of the rows' free-run masks (stopping at the first row that empties it),
+    /// then the exact test at the surviving positions, lowest first.
     fn search(&self, fp: &Footprint, y_limit: usize) -> Option<(usize, usize)> {
         if fp.w > self.g || fp.h > self.g || y_limit < fp.h {
             return None;
@@ -625,7 +625,7 @@ impl Grid {
         let mut band_mask = vec![u64::MAX; last_word + 1];
         let band_rows = BAND;
         'y: while y <= last_y {
-            for &ti in fp.by_length.iter().take(LENGTH_FILTER_ROWS) {
+            for &ti in fp.filter_rows.iter().take(LENGTH_FILTER_ROWS) {
                 let t = &fp.rows[ti];
                 let m = self.max_run[y + t.row];
                 if m < t.len {
