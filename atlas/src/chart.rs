@@ -72,6 +72,33 @@ impl ChartMesh {
         ChartMesh { faces, tris, positions, adjacent }
     }
 
+    /// Whether the chart is a topological disk: connected through its internal edges, with Euler
+    /// characteristic V − E + F = 1 (one boundary loop, no handles). Charts with holes, handles
+    /// or several pieces are not, and LSCM's free boundary is only well-posed on a disk.
+    pub fn is_disk(&self) -> bool {
+        let f = self.faces.len();
+        let boundary: usize = self.adjacent.iter().flatten().filter(|&&a| a == NONE).count();
+        // Every internal edge is counted from both of its faces, every boundary edge once.
+        let edges = (3 * f + boundary) / 2;
+        if self.positions.len() + f != edges + 1 {
+            return false;
+        }
+        let mut seen = vec![false; f];
+        let mut stack = vec![0usize];
+        seen[0] = true;
+        let mut reached = 1;
+        while let Some(i) = stack.pop() {
+            for &a in &self.adjacent[i] {
+                if a != NONE && !seen[a as usize] {
+                    seen[a as usize] = true;
+                    reached += 1;
+                    stack.push(a as usize);
+                }
+            }
+        }
+        reached == f
+    }
+
     /// Splits the chart's faces into two connected halves (the chart must have ≥ 2 faces).
     pub fn split(&self) -> (Vec<u32>, Vec<u32>) {
         let n = self.faces.len();

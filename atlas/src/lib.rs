@@ -160,6 +160,8 @@ pub struct Repairs {
     pub inconsistent_edges: usize,
     /// Charts split because their flattening flipped or overlapped.
     pub chart_splits: usize,
+    /// Charts split because they were not topological disks (holes, handles, several pieces).
+    pub non_disk_splits: usize,
     /// Nearly flat charts whose LSCM failed and that were projected instead.
     pub ortho_fallbacks: usize,
     /// LSCM maps rejected for a flipped or squashed triangle (each led to an ortho or a split).
@@ -313,6 +315,7 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
         let mut flat = Vec::new();
         for (charts, counters) in results {
             repairs.chart_splits += counters.splits;
+            repairs.non_disk_splits += counters.non_disk_splits;
             repairs.ortho_fallbacks += counters.ortho_fallbacks;
             repairs.rejected_flipped += counters.flipped;
             repairs.rejected_overlapping += counters.overlapping;

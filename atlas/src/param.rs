@@ -1,5 +1,7 @@
 //! Parameterization of charts: planar projection or LSCM, validated, split until valid.
 //!
+//! A chart that is not a topological disk ([`crate::chart::ChartMesh::is_disk`]: several pieces, a
+//! hole or a handle) is split before anything else, so every chart flattened is a disk.
 //! Per chart: project onto the plane of its area-weighted mean normal (exact for planar charts);
 //! otherwise run LSCM ([`crate::lscm`]) from that projection. The result must pass
 //! [`crate::validate`] (all triangles counter-clockwise, none squashed, no two overlapping); if it
@@ -49,6 +51,8 @@ pub struct FlatChart {
 pub struct FlattenCounters {
     /// Charts split because their map flipped or overlapped.
     pub splits: usize,
+    /// Charts split because they were not topological disks (holes, handles, several pieces).
+    pub non_disk_splits: usize,
     /// Charts that fell back to an orthogonal projection.
     pub ortho_fallbacks: usize,
     /// LSCM maps rejected for a flipped or squashed triangle.
@@ -84,6 +88,15 @@ pub fn flatten(topo: &Topology, faces: Vec<u32>, counters: &mut FlattenCounters)
     let mut work = vec![faces];
     while let Some(faces) = work.pop() {
         let mesh = ChartMesh::build(topo, faces);
+        if mesh.faces.len() > 1 && !mesh.is_disk() {
+            // A chart with a hole, a handle or two pieces: split before flattening, so every
+            // chart that is flattened (and packed) is a disk.
+            counters.non_disk_splits += 1;
+            let (a, b) = mesh.split();
+            work.push(b);
+            work.push(a);
+            continue;
+        }
         let areas: Vec<f64> = mesh.faces.iter().map(|&f| topo.areas[f as usize]).collect();
         let area_3d: f64 = areas.iter().sum();
         let normal =

@@ -178,3 +178,85 @@ fn output_is_deterministic_across_thread_counts() {
     assert_eq!(a.vertices, b.vertices);
     assert_eq!(a.indices, b.indices);
 }
+
+/// Whether the output faces of `chart` form a topological disk: connected through shared edges,
+/// V − E + F = 1, with vertices welded by input position (as kiln-atlas welds them) and kept
+/// apart by UV (a seam inside the chart would be two vertices at one position).
+fn chart_is_disk(atlas: &Atlas, positions: &[[f32; 3]], chart: u32) -> bool {
+    use std::collections::{HashMap, HashSet};
+    let mut ids: HashMap<[u32; 5], u32> = HashMap::new();
+    let mut weld = |v: u32| {
+        let out = atlas.vertices[v as usize];
+        let p = positions[out.xref as usize].map(|c| (c + 0.0).to_bits()); // -0.0 welds with 0.0
+        let key = [p[0], p[1], p[2], out.uv[0].to_bits(), out.uv[1].to_bits()];
+        let next = ids.len() as u32;
+        *ids.entry(key).or_insert(next)
+    };
+    let faces: Vec<[u32; 3]> = atlas
+        .indices
+        .iter()
+        .filter(|t| atlas.vertices[t[0] as usize].chart == chart)
+        .map(|t| t.map(&mut weld))
+        .collect();
+    let vertices: HashSet<u32> = faces.iter().flatten().copied().collect();
+    let mut edge_faces: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (f, t) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edge_faces.entry((a.min(b), a.max(b))).or_default().push(f);
+        }
+    }
+    if vertices.len() + faces.len() != edge_faces.len() + 1 {
+        return false;
+    }
+    let mut seen = vec![false; faces.len()];
+    let mut stack = vec![0];
+    seen[0] = true;
+    while let Some(f) = stack.pop() {
+        let t = faces[f];
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            for &g in &edge_faces[&(a.min(b), a.max(b))] {
+                if !seen[g] {
+                    seen[g] = true;
+                    stack.push(g);
+                }
+            }
+        }
+    }
+    seen.iter().all(|&s| s)
+}
+
+#[test]
+fn a_flat_ring_is_cut_into_disks() {
+    // A planar annulus: one flat region whose projection is valid, but with a hole. It must not
+    // stay one chart (LSCM's free boundary and packing both assume disks).
+    let n = 24;
+    let mut p = Vec::new();
+    for i in 0..n {
+        let a = std::f32::consts::TAU * i as f32 / n as f32;
+        p.push([a.cos(), 0.0, a.sin()]);
+        p.push([2.0 * a.cos(), 0.0, 2.0 * a.sin()]);
+    }
+    let mut t = Vec::new();
+    for i in 0..n {
+        let (a, b, c, d) = (2 * i, 2 * i + 1, 2 * ((i + 1) % n), 2 * ((i + 1) % n) + 1);
+        t.push([a, c, b]);
+        t.push([b, c, d]);
+    }
+    let atlas = run(&p, &t, &AtlasOptions::default());
+    assert!(atlas.charts.len() >= 2, "the ring stayed one chart");
+    assert!(atlas.stats.repairs.non_disk_splits >= 1, "no non-disk split reported");
+    for c in 0..atlas.charts.len() as u32 {
+        assert!(chart_is_disk(&atlas, &p, c), "chart {c} is not a disk");
+    }
+}
+
+#[test]
+fn sphere_charts_are_disks() {
+    let (p, t) = sphere(16);
+    let atlas = run(&p, &t, &AtlasOptions::default());
+    for c in 0..atlas.charts.len() as u32 {
+        assert!(chart_is_disk(&atlas, &p, c), "chart {c} is not a disk");
+    }
+}
