@@ -162,3 +162,58 @@ fn raster_collinear_uvs_weigh_the_nearest_point() {
         );
     }
 }
+
+/// Found by the `atlas` fuzz target: a fan of four right angles round a boundary vertex closes to
+/// 360° (two of its boundary edges leave the vertex 4.5° apart in 3D, coincident once flattened).
+/// The flattening passed the f64 overlap test — the two triangles only touched — but crossed once
+/// rotated, scaled and rounded to f32 UVs: one overlapping pair in the output. The atlas now
+/// measures the written UVs and splits and repacks a chart that overlaps there.
+#[test]
+fn atlas_fan_closing_to_a_full_turn_does_not_overlap_after_rounding() {
+    let positions = [
+        [0.0, 0.0, 0.0],
+        [-7.0, 0.625, 0.0],
+        [0.0625, 1.0, 0.0],
+        [0.0, 1.0, -7.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 0.0, -0.9375],
+        [2.0, 0.0, 0.0],
+    ];
+    let normals = [
+        [0.0, -0.007874016, -1.0],
+        [0.0, 0.0, -0.992126],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0],
+        [0.2519685, 0.0, 0.7559055],
+        [0.0, 0.0, -0.53543305],
+        [0.12598425, 0.0, 0.0],
+        [0.5826772, 0.5826772, 0.5826772],
+    ];
+    let indices = [
+        [2, 0, 0],
+        [0, 3, 2],
+        [4, 6, 7],
+        [4, 7, 5],
+        [0, 0, 7],
+        [7, 7, 7],
+        [7, 7, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 5, 7],
+        [1, 4, 5],
+    ];
+    let input = kiln_atlas::AtlasInput {
+        positions: &positions,
+        indices: &indices,
+        normals: Some(&normals),
+        uvs: None,
+    };
+    let options =
+        kiln_atlas::AtlasOptions { resolution: 256, padding: 2, block_align: true, ..Default::default() };
+    let atlas = kiln_atlas::generate(&input, &options).expect("atlas");
+    assert_eq!(atlas.indices.len(), indices.len(), "every face kept");
+    assert_eq!(atlas.stats.overlapping_pairs, 0, "the written UVs overlap");
+    assert!(atlas.stats.repairs.rounding_splits >= 1, "the split is reported");
+}

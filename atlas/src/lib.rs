@@ -162,6 +162,9 @@ pub struct Repairs {
     pub chart_splits: usize,
     /// Charts split because they were not topological disks (holes, handles, several pieces).
     pub non_disk_splits: usize,
+    /// Charts split because their packed f32 UVs overlapped although their flattening did not
+    /// (triangles that only touched, crossing once rotated, scaled and rounded).
+    pub rounding_splits: usize,
     /// Nearly flat charts whose LSCM failed and that were projected instead.
     pub ortho_fallbacks: usize,
     /// LSCM maps rejected for a flipped or squashed triangle (each led to an ortho or a split).
@@ -330,8 +333,71 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
         flat
     };
 
+    // Orient and pack; then measure the f32 UVs as written. A flattening checked in f64 can have
+    // triangles that only touch (a fan closing to 360° round a boundary vertex) and cross once
+    // rotated, scaled and rounded to f32: such a chart is split and everything packed again.
+    let mut flat = flat;
+    let (mut atlas, mut st) = loop {
+        let t = Instant::now();
+        let atlas = assemble(input, options, &flat)?;
+        timings.pack_s += t.elapsed().as_secs_f64();
+        let (st, overlapping) = stats::measure_charts(&atlas, input.positions);
+        if overlapping.is_empty() || options.repack {
+            break (atlas, st);
+        }
+        let t = Instant::now();
+        let mut counters = param::FlattenCounters::default();
+        let mut kept = Vec::with_capacity(flat.len() + overlapping.len());
+        let mut redo = Vec::new();
+        for (i, c) in flat.into_iter().enumerate() {
+            if c.faces.len() > 1 && overlapping.binary_search(&i).is_ok() {
+                redo.push(c);
+            } else {
+                kept.push(c);
+            }
+        }
+        if redo.is_empty() {
+            break (atlas, st);
+        }
+        for c in redo {
+            repairs.rounding_splits += 1;
+            let (a, b) = chart::ChartMesh::build(&topo, c.faces).split();
+            kept.extend(param::flatten(&topo, a, &mut counters));
+            kept.extend(param::flatten(&topo, b, &mut counters));
+        }
+        repairs.chart_splits += counters.splits;
+        repairs.non_disk_splits += counters.non_disk_splits;
+        repairs.ortho_fallbacks += counters.ortho_fallbacks;
+        repairs.rejected_flipped += counters.flipped;
+        repairs.rejected_overlapping += counters.overlapping;
+        flat = kept;
+        timings.parameterize_s += t.elapsed().as_secs_f64();
+    };
+    st.repairs = repairs;
+    for c in &atlas.charts {
+        let k = match c.kind {
+            ChartKind::Planar => 0,
+            ChartKind::Ortho => 1,
+            ChartKind::Conformal => 2,
+            ChartKind::Input => 3,
+            ChartKind::Degenerate => 4,
+        };
+        st.chart_kinds[k] += 1;
+    }
+    timings.total_s = start.elapsed().as_secs_f64();
+    st.timings = timings;
+    atlas.stats = st;
+    Ok(atlas)
+}
+
+/// Orients every chart to its minimum-area box, packs the charts and writes the output mesh
+/// (statistics left empty).
+fn assemble(
+    input: &AtlasInput,
+    options: &AtlasOptions,
+    flat: &[param::FlatChart],
+) -> Result<Atlas, AtlasError> {
     // Turn every chart to its minimum-area box (degenerate charts already lie on an axis).
-    let t = Instant::now();
     let pack_charts: Vec<pack::PackChart> = flat
         .par_iter()
         .map(|c| {
@@ -383,7 +449,6 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
         None => pack::pack_search(&pack_charts, total_area, &params)
             .ok_or_else(|| does_not_fit("; raise --resolution or lower --padding"))?,
     };
-    timings.pack_s = t.elapsed().as_secs_f64();
 
     // Output vertices: one per (chart, chart vertex, input vertex).
     let r = options.resolution as f64;
@@ -415,28 +480,12 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
             rect: [lo.x as f32, (r - hi.y) as f32, hi.x as f32, (r - lo.y) as f32],
         });
     }
-    let mut atlas = Atlas {
+    Ok(Atlas {
         vertices,
         indices,
         charts,
         resolution: options.resolution,
         texels_per_unit: tpu,
         stats: AtlasStats::default(),
-    };
-    let mut st = stats::measure(&atlas, input.positions);
-    st.repairs = repairs;
-    for c in &atlas.charts {
-        let k = match c.kind {
-            ChartKind::Planar => 0,
-            ChartKind::Ortho => 1,
-            ChartKind::Conformal => 2,
-            ChartKind::Input => 3,
-            ChartKind::Degenerate => 4,
-        };
-        st.chart_kinds[k] += 1;
-    }
-    timings.total_s = start.elapsed().as_secs_f64();
-    st.timings = timings;
-    atlas.stats = st;
-    Ok(atlas)
+    })
 }

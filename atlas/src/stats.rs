@@ -59,6 +59,11 @@ pub fn stretch(uv: &[[DVec2; 3]], pos: &[[DVec3; 3]]) -> Stretch {
 
 /// Measures an atlas against the input positions.
 pub fn measure(atlas: &Atlas, positions: &[[f32; 3]]) -> AtlasStats {
+    measure_charts(atlas, positions).0
+}
+
+/// [`measure`], plus the indices of the charts that overlap themselves.
+pub fn measure_charts(atlas: &Atlas, positions: &[[f32; 3]]) -> (AtlasStats, Vec<usize>) {
     let uv_of = |v: u32| {
         let t = atlas.vertices[v as usize].uv;
         DVec2::new(t[0] as f64, 1.0 - t[1] as f64)
@@ -73,12 +78,13 @@ pub fn measure(atlas: &Atlas, positions: &[[f32; 3]]) -> AtlasStats {
     let utilization = uv.iter().map(|q| 0.5 * signed_area2(q[0], q[1], q[2]).abs()).sum();
     // Per-chart orientation and overlap, on local copies of the chart's triangles.
     let n = atlas.charts.len();
+    let mut overlapping_charts = Vec::new();
     let mut chart_tris: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (f, tri) in atlas.indices.iter().enumerate() {
         chart_tris[atlas.vertices[tri[0] as usize].chart as usize].push(f);
     }
     let (mut flipped, mut mirrored, mut overlapping) = (0, 0, 0);
-    for faces in &chart_tris {
+    for (ci, faces) in chart_tris.iter().enumerate() {
         let (mut ccw, mut cw) = (0usize, 0usize);
         let mut pts = Vec::with_capacity(faces.len() * 3);
         let mut tris = Vec::with_capacity(faces.len());
@@ -104,9 +110,13 @@ pub fn measure(atlas: &Atlas, positions: &[[f32; 3]]) -> AtlasStats {
         if cw > ccw {
             mirrored += 1;
         }
-        overlapping += count_overlaps(&pts, &tris, usize::MAX);
+        let pairs = count_overlaps(&pts, &tris, usize::MAX);
+        if pairs > 0 {
+            overlapping_charts.push(ci);
+        }
+        overlapping += pairs;
     }
-    AtlasStats {
+    let stats = AtlasStats {
         charts: n,
         utilization,
         stretch: stretch(&uv, &pos),
@@ -114,5 +124,6 @@ pub fn measure(atlas: &Atlas, positions: &[[f32; 3]]) -> AtlasStats {
         flipped_triangles: flipped,
         mirrored_charts: mirrored,
         ..AtlasStats::default()
-    }
+    };
+    (stats, overlapping_charts)
 }

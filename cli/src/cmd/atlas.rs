@@ -153,6 +153,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 "inconsistent_winding_edges": s.repairs.inconsistent_edges,
                 "chart_splits": s.repairs.chart_splits,
                 "non_disk_splits": s.repairs.non_disk_splits,
+                "rounding_splits": s.repairs.rounding_splits,
                 "ortho_fallbacks": s.repairs.ortho_fallbacks,
                 "lscm_rejected_flipped": s.repairs.rejected_flipped,
                 "lscm_rejected_overlapping": s.repairs.rejected_overlapping,
