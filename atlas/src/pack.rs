@@ -23,9 +23,9 @@
 //! footprint's rows in a spread-out order until the word empties, and only surviving positions get
 //! the exact test. The result is exactly the brute-force first fit (a test packs random charts
 //! both ways). The texel density is either given or found by a bracketing and trisection search
-//! for the largest density at which every chart fits (per round the upper inner point, and the
-//! lower one only if the upper one does not fit). Packings run one at a time, parallel inside
-//! (the charts' footprints are built on the pool's threads).
+//! for the largest density at which every chart fits (per round the upper inner point if it fits,
+//! else the lower one; both packed side by side when the pool has more than one thread), each
+//! packing parallel inside (the charts' footprints are built on the pool's threads).
 //! Based on: the rasterized packers of xatlas (Castaño, Young) and Lévy et al. 2002 (§6, "Tetris"
 //! packing), with the free-run masks as a bit-parallel first-fit search. Cost per packing attempt:
 //! O(charts × G × rows-tested / 64) word operations in the worst case, usually far less.
@@ -862,16 +862,28 @@ pub fn pack_search(
     }
     let (mut lo_s, mut lo_p) = lo?;
     let mut hi_s = hi.unwrap_or(upper);
-    // Trisection: the upper inner point first, the lower one only when the upper one does not fit
-    // (otherwise its packing would go unused). One packing at a time, each parallel inside: two
-    // packings side by side on a loaded machine mostly waited for each other.
+    // Trisection: keep the upper inner point if it fits, else the lower one. With more than one
+    // thread both are packed side by side (the lower one is wasted when the upper fits, but a round
+    // then costs one packing of wall time instead of two: suzanne 0.071 → 0.052 s on an idle
+    // 2-core machine); on one thread the lower point is packed only when the upper does not fit.
+    // Either way the same probes decide, so the result does not depend on the thread count.
+    let mut grid_b = None;
     while hi_s / lo_s > 1.005 {
         let step = (hi_s / lo_s).powf(1.0 / 3.0);
         let (m1, m2) = (lo_s * step, lo_s * step * step);
-        if let Some(p) = pack_with(&mut grid, charts, m2, params) {
+        let (r2, r1) = if rayon::current_num_threads() > 1 {
+            let (a, b) = rayon::join(
+                || pack_with(&mut grid, charts, m2, params),
+                || pack_with(&mut grid_b, charts, m1, params),
+            );
+            (a, Some(b))
+        } else {
+            (pack_with(&mut grid, charts, m2, params), None)
+        };
+        if let Some(p) = r2 {
             lo_s = m2;
             lo_p = p;
-        } else if let Some(p) = pack_with(&mut grid, charts, m1, params) {
+        } else if let Some(p) = r1.unwrap_or_else(|| pack_with(&mut grid, charts, m1, params)) {
             lo_s = m1;
             lo_p = p;
             hi_s = m2;
