@@ -96,6 +96,11 @@ struct RasterTri {
     order: [usize; 3],
     /// The same corners, unrounded, in texel units (barycentrics are computed from these).
     f: [[f64; 2]; 3],
+    /// Whether the unrounded corners span an area (twice it above 1e-9 × the longest edge²).
+    /// Collinear UV corners can round to a fixed-point sliver of positive area; a point on their
+    /// line passes every edge test with (near) zero and its weights say nothing, so such a
+    /// triangle is measured by its edges, which then lie within that width of every point of it.
+    thick: bool,
 }
 
 /// A mesh binned into tiles, ready to rasterize at one resolution.
@@ -361,7 +366,11 @@ fn prepare(uv: [Vec2; 3], w: f32, h: f32) -> Option<RasterTri> {
         order.swap(1, 2);
         area2 = -area2;
     }
-    (area2 > 0).then_some(RasterTri { p, order, f })
+    let [a, b, c] = f;
+    let len2 = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]).powi(2) + (v[1] - u[1]).powi(2);
+    let longest2 = len2(a, b).max(len2(b, c)).max(len2(c, a));
+    let thick = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 1e-9 * longest2;
+    (area2 > 0).then_some(RasterTri { p, order, f, thick })
 }
 
 /// Edge function of a → b at p: twice the signed area of (a, b, p).
@@ -433,15 +442,7 @@ fn nearest_point(tri: &RasterTri, p: [i64; 2]) -> (([f64; 3], [f64; 2]), f64) {
     let pf = to_texels(p);
     let [a, b, c] = tri.f;
     let e = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (pf[1] - u[1]) - (v[1] - u[1]) * (pf[0] - u[0]);
-    // The fixed-point corners have positive area, the unrounded ones need not: collinear UV
-    // corners can round to a sliver. A point on their line passes every edge test with (near)
-    // zero and its weights say nothing, so a triangle thinner than 1e-9 of its longest edge is
-    // measured by its edges, which then lie within that width of every point of it.
-    let area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-    let len2 = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]).powi(2) + (v[1] - u[1]).powi(2);
-    let longest2 = len2(a, b).max(len2(b, c)).max(len2(c, a));
-    let thick = area2 > 1e-9 * longest2;
-    if thick && e(a, b) >= 0.0 && e(b, c) >= 0.0 && e(c, a) >= 0.0 {
+    if tri.thick && e(a, b) >= 0.0 && e(b, c) >= 0.0 && e(c, a) >= 0.0 {
         return ((weights(tri, pf), pf), 0.0);
     }
     let v = tri.f;
