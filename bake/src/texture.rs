@@ -133,6 +133,23 @@ pub fn level_dims(width: u32, height: u32, level: usize) -> (u32, u32) {
     ((width >> s).max(1), (height >> s).max(1))
 }
 
+/// Checks that image `i` of a level list is level `i` of the chain `first` starts (its size and
+/// colour space); returns that level's size.
+fn chain_level(
+    i: usize,
+    (w0, h0, cs0): (u32, u32, ColorSpace),
+    (w, h, cs): (u32, u32, ColorSpace),
+) -> Result<(u32, u32)> {
+    let (lw, lh) = level_dims(w0, h0, i);
+    if (w, h) != (lw, lh) {
+        return Err(Error::Invalid(format!("image level {i} is {w}x{h}, a {w0}x{h0} chain needs {lw}x{lh}")));
+    }
+    if cs != cs0 {
+        return Err(Error::Invalid(format!("image level {i} has another colour space than level 0")));
+    }
+    Ok((lw, lh))
+}
+
 /// Number of levels of a full mip chain down to 1×1.
 pub fn full_chain_len(width: u32, height: u32) -> usize {
     (32 - width.max(height).max(1).leading_zeros()) as usize
@@ -237,16 +254,11 @@ impl Texture {
         let srgb = first.color_space == ColorSpace::Srgb && format != TextureFormat::Rgba32F;
         let mut levels = Vec::with_capacity(images.len());
         for (i, img) in images.iter().enumerate() {
-            let (w, h) = level_dims(first.width, first.height, i);
-            if (img.width, img.height) != (w, h) {
-                return Err(Error::Invalid(format!(
-                    "image level {i} is {}x{}, a {}x{} chain needs {w}x{h}",
-                    img.width, img.height, first.width, first.height
-                )));
-            }
-            if img.color_space != first.color_space {
-                return Err(Error::Invalid(format!("image level {i} has another colour space than level 0")));
-            }
+            let (w, _) = chain_level(
+                i,
+                (first.width, first.height, first.color_space),
+                (img.width, img.height, img.color_space),
+            )?;
             if let Some(k) = img.data.iter().position(|v| !v.is_finite()) {
                 let c = img.channels.max(1) as usize;
                 let t = k / c;
@@ -274,16 +286,11 @@ impl Texture {
         let srgb = first.color_space == ColorSpace::Srgb;
         let mut levels = Vec::with_capacity(images.len());
         for (i, img) in images.iter().enumerate() {
-            let (w, h) = level_dims(first.width, first.height, i);
-            if (img.width, img.height) != (w, h) {
-                return Err(Error::Invalid(format!(
-                    "image level {i} is {}x{}, a {}x{} chain needs {w}x{h}",
-                    img.width, img.height, first.width, first.height
-                )));
-            }
-            if img.color_space != first.color_space {
-                return Err(Error::Invalid(format!("image level {i} has another colour space than level 0")));
-            }
+            let (w, h) = chain_level(
+                i,
+                (first.width, first.height, first.color_space),
+                (img.width, img.height, img.color_space),
+            )?;
             let c = img.channels as usize;
             if !(1..=4).contains(&c) || img.data.len() != w as usize * h as usize * c {
                 return Err(Error::Invalid(format!(
