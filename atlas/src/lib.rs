@@ -173,6 +173,17 @@ pub struct Repairs {
     pub rejected_overlapping: usize,
 }
 
+impl Repairs {
+    /// Adds what flattening some charts counted.
+    fn add(&mut self, c: &param::FlattenCounters) {
+        self.chart_splits += c.splits;
+        self.non_disk_splits += c.non_disk_splits;
+        self.ortho_fallbacks += c.ortho_fallbacks;
+        self.rejected_flipped += c.flipped;
+        self.rejected_overlapping += c.overlapping;
+    }
+}
+
 /// Wall time per phase, seconds.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Timings {
@@ -317,11 +328,7 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
             .collect();
         let mut flat = Vec::new();
         for (charts, counters) in results {
-            repairs.chart_splits += counters.splits;
-            repairs.non_disk_splits += counters.non_disk_splits;
-            repairs.ortho_fallbacks += counters.ortho_fallbacks;
-            repairs.rejected_flipped += counters.flipped;
-            repairs.rejected_overlapping += counters.overlapping;
+            repairs.add(&counters);
             flat.extend(charts);
         }
         for f in 0..topo.face_count() {
@@ -365,11 +372,7 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
             kept.extend(param::flatten(&topo, a, &mut counters));
             kept.extend(param::flatten(&topo, b, &mut counters));
         }
-        repairs.chart_splits += counters.splits;
-        repairs.non_disk_splits += counters.non_disk_splits;
-        repairs.ortho_fallbacks += counters.ortho_fallbacks;
-        repairs.rejected_flipped += counters.flipped;
-        repairs.rejected_overlapping += counters.overlapping;
+        repairs.add(&counters);
         flat = kept;
         timings.parameterize_s += t.elapsed().as_secs_f64();
     };
