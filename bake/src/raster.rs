@@ -92,8 +92,9 @@ pub struct Tile {
 struct RasterTri {
     /// Corners in fixed point, reordered so that the signed area is positive.
     p: [[i64; 2]; 3],
-    /// `order[k]` = which corner of the original triangle `p[k]` is.
-    order: [usize; 3],
+    /// Whether corners 1 and 2 were swapped to make the area positive (`p[k]` is original corner
+    /// `k`, or with `swapped` corner `[0, 2, 1][k]`).
+    swapped: bool,
     /// The same corners, unrounded, in texel units (barycentrics are computed from these).
     f: [[f64; 2]; 3],
     /// Whether the unrounded corners span an area (twice it above 1e-9 × the longest edge²).
@@ -112,6 +113,9 @@ pub struct Rasterizer<'a> {
     tiles_x: u32,
     tiles_y: u32,
     tris: Vec<Option<RasterTri>>,
+    /// Unit geometric normal of each triangle (zero for degenerate ones), computed once rather
+    /// than per sample.
+    geometric_normals: Vec<Vec3>,
     bins: Vec<Vec<u32>>,
     skipped: usize,
 }
@@ -139,9 +143,12 @@ impl<'a> Rasterizer<'a> {
         let eps3 = 1e-12 * diag * diag;
         let (w, h) = (width as f32, height as f32);
         let mut skipped = 0;
+        let mut geometric_normals = Vec::with_capacity(mesh.indices.len());
         let tris: Vec<Option<RasterTri>> = (0..mesh.indices.len())
             .map(|t| {
-                let prepared = if mesh.face_normal_scaled(t).length() <= eps3 {
+                let scaled = mesh.face_normal_scaled(t);
+                geometric_normals.push(scaled.normalize_or_zero());
+                let prepared = if scaled.length() <= eps3 {
                     None
                 } else {
                     prepare(mesh.indices[t].map(|i| uvs[i as usize]), w, h)
@@ -164,7 +171,18 @@ impl<'a> Rasterizer<'a> {
                 }
             }
         }
-        Ok(Rasterizer { mesh, width, height, n: supersample, tiles_x, tiles_y, tris, bins, skipped })
+        Ok(Rasterizer {
+            mesh,
+            width,
+            height,
+            n: supersample,
+            tiles_x,
+            tiles_y,
+            tris,
+            geometric_normals,
+            bins,
+            skipped,
+        })
     }
 
     /// Texture width in texels.
@@ -217,16 +235,19 @@ impl<'a> Rasterizer<'a> {
         let tw = (tile.x1 - tile.x0) as usize;
         let th = (tile.y1 - tile.y0) as usize;
         let nn = n * n;
+        let subs: Vec<[i64; 2]> = (0..nn).map(|s| sub_point(0, 0, s, n)).collect();
+        let at = |x: u32, y: u32, s: usize| [x as i64 * FIXED + subs[s][0], y as i64 * FIXED + subs[s][1]];
         // Interior pass: the lowest triangle id whose fill rule contains each sub-sample point.
         let mut cover = vec![u32::MAX; tw * th * nn];
         for &t in bin {
             let tri = self.tris[t as usize].as_ref().expect("binned triangles are prepared");
             let Some((x0, y0, x1, y1)) = clip_box(tri, tile, self.width, self.height) else { continue };
+            let edges = EdgeEquations::new(tri);
             for y in y0..y1 {
                 for x in x0..x1 {
                     let base = (((y - tile.y0) as usize) * tw + (x - tile.x0) as usize) * nn;
                     for s in 0..nn {
-                        if cover[base + s] == u32::MAX && inside(tri, sub_point(x, y, s, n)) {
+                        if cover[base + s] == u32::MAX && edges.contains(at(x, y, s)) {
                             cover[base + s] = t;
                         }
                     }
@@ -249,7 +270,7 @@ impl<'a> Rasterizer<'a> {
                             continue;
                         }
                         let c = [(x as i64) * FIXED + FIXED / 2, (y as i64) * FIXED + FIXED / 2];
-                        let (_, d2) = nearest_point(tri, c);
+                        let (_, d2) = nearest_point(tri, to_texels(c));
                         if d2 < anchor[i].0 {
                             anchor[i] = (d2, t);
                         }
@@ -257,12 +278,12 @@ impl<'a> Rasterizer<'a> {
                 }
             }
         }
-        let mut out = Vec::new();
+        let mut out = Vec::with_capacity(cover.len());
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {
                 let i = ((y - tile.y0) as usize) * tw + (x - tile.x0) as usize;
                 for s in 0..nn {
-                    let p = sub_point(x, y, s, n);
+                    let p = at(x, y, s);
                     let t = cover[i * nn + s];
                     let (t, inside_tri) = if t != u32::MAX {
                         (t, true)
@@ -277,9 +298,10 @@ impl<'a> Rasterizer<'a> {
                         // rounding error outside the unrounded one, and on a sliver the weights
                         // of such a point are far from any point of the triangle. Weigh the
                         // nearest point of the unrounded triangle (the point itself when inside).
-                        (nearest_point(tri, p).0 .0, to_texels(p))
+                        let pf = to_texels(p);
+                        (nearest_point(tri, pf).0 .0, pf)
                     } else {
-                        nearest_point(tri, p).0
+                        nearest_point(tri, to_texels(p)).0
                     };
                     out.push(self.sample(x, y, s as u32, t, tri, w, q, inside_tri));
                 }
@@ -309,14 +331,12 @@ impl<'a> Rasterizer<'a> {
         q: [f64; 2],
         inside: bool,
     ) -> TexelSample {
-        let mut b = [0f32; 3];
-        for k in 0..3 {
-            b[tri.order[k]] = w[k] as f32;
-        }
+        let w = w.map(|v| v as f32);
+        let b = if tri.swapped { [w[0], w[2], w[1]] } else { w };
         let idx = self.mesh.indices[t as usize];
         let pos = |k: usize| self.mesh.positions[idx[k] as usize];
         let position = pos(0) * b[0] + pos(1) * b[1] + pos(2) * b[2];
-        let geometric_normal = (pos(1) - pos(0)).cross(pos(2) - pos(0)).normalize_or_zero();
+        let geometric_normal = self.geometric_normals[t as usize];
         let normal = match &self.mesh.normals {
             Some(nrm) => {
                 let v =
@@ -358,19 +378,19 @@ fn prepare(uv: [Vec2; 3], w: f32, h: f32) -> Option<RasterTri> {
     }
     let mut f = uv.map(|p| [p.x as f64 * w as f64, p.y as f64 * h as f64]);
     let mut p = f.map(|q| [(q[0] * FIXED as f64).round() as i64, (q[1] * FIXED as f64).round() as i64]);
-    let mut order = [0, 1, 2];
+    let mut swapped = false;
     let mut area2 = edge(p[0], p[1], p[2]);
     if area2 < 0 {
         p.swap(1, 2);
         f.swap(1, 2);
-        order.swap(1, 2);
+        swapped = true;
         area2 = -area2;
     }
     let [a, b, c] = f;
     let len2 = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]).powi(2) + (v[1] - u[1]).powi(2);
     let longest2 = len2(a, b).max(len2(b, c)).max(len2(c, a));
     let thick = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 1e-9 * longest2;
-    (area2 > 0).then_some(RasterTri { p, order, f, thick })
+    (area2 > 0).then_some(RasterTri { p, swapped, f, thick })
 }
 
 /// Edge function of a → b at p: twice the signed area of (a, b, p).
@@ -387,8 +407,9 @@ fn owns(a: [i64; 2], b: [i64; 2]) -> bool {
     dy > 0 || (dy == 0 && dx < 0)
 }
 
-/// Fill-rule containment of the fixed-point point `p`.
-#[inline]
+/// Fill-rule containment of the fixed-point point `p`, written out edge by edge (the reference
+/// [`EdgeEquations::contains`] is checked against).
+#[cfg(test)]
 fn inside(tri: &RasterTri, p: [i64; 2]) -> bool {
     let [a, b, c] = tri.p;
     let test = |u: [i64; 2], v: [i64; 2]| {
@@ -398,14 +419,40 @@ fn inside(tri: &RasterTri, p: [i64; 2]) -> bool {
     test(a, b) && test(b, c) && test(c, a)
 }
 
-/// Barycentric weights of the texel-unit point `p` over the (reordered, unrounded) corners, for a
-/// point inside them (weights clamped to be non-negative against floating-point error, and
-/// renormalised).
+/// The fill-rule test of [`inside`] as three edge equations `a·x + b·y + c` with the ownership
+/// of points on an edge folded in as +1 (the values are integers, so `e > 0 || (e == 0 && owns)`
+/// is `e + owns > 0`): the same answers for a third of the work per point.
+struct EdgeEquations {
+    a: [i64; 3],
+    b: [i64; 3],
+    c: [i64; 3],
+}
+
+impl EdgeEquations {
+    fn new(tri: &RasterTri) -> EdgeEquations {
+        let [p0, p1, p2] = tri.p;
+        let mut e = EdgeEquations { a: [0; 3], b: [0; 3], c: [0; 3] };
+        for (k, (u, v)) in [(p0, p1), (p1, p2), (p2, p0)].into_iter().enumerate() {
+            // edge(u, v, p) = (v0 - u0)(p1 - u1) - (v1 - u1)(p0 - u0)
+            e.a[k] = -(v[1] - u[1]);
+            e.b[k] = v[0] - u[0];
+            e.c[k] = (v[1] - u[1]) * u[0] - (v[0] - u[0]) * u[1] + owns(u, v) as i64;
+        }
+        e
+    }
+
+    #[inline(always)]
+    fn contains(&self, p: [i64; 2]) -> bool {
+        (0..3).all(|k| self.a[k] * p[0] + self.b[k] * p[1] + self.c[k] > 0)
+    }
+}
+
+/// Barycentric weights from the three edge values `[e(b, c), e(c, a), e(a, b)]` of a point
+/// inside the (reordered, unrounded) corners (clamped to be non-negative against floating-point
+/// error, and renormalised).
 #[inline]
-fn weights(tri: &RasterTri, p: [f64; 2]) -> [f64; 3] {
-    let [a, b, c] = tri.f;
-    let e = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
-    let w = [e(b, c), e(c, a), e(a, b)].map(|v| v.max(0.0));
+fn weights(e: [f64; 3]) -> [f64; 3] {
+    let w = e.map(|v| v.max(0.0));
     let sum = w[0] + w[1] + w[2];
     if sum > 0.0 {
         w.map(|v| v / sum)
@@ -436,14 +483,14 @@ fn overlaps_texel(tri: &RasterTri, x: u32, y: u32) -> bool {
     test(a, b) && test(b, c) && test(c, a)
 }
 
-/// The point of the (unrounded) triangle nearest the fixed-point point `p`: weights over the
+/// The point of the (unrounded) triangle nearest the point `pf` (texel units): weights over the
 /// reordered corners, the point in texel units, and its squared distance in texels².
-fn nearest_point(tri: &RasterTri, p: [i64; 2]) -> (([f64; 3], [f64; 2]), f64) {
-    let pf = to_texels(p);
+fn nearest_point(tri: &RasterTri, pf: [f64; 2]) -> (([f64; 3], [f64; 2]), f64) {
     let [a, b, c] = tri.f;
     let e = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (pf[1] - u[1]) - (v[1] - u[1]) * (pf[0] - u[0]);
-    if tri.thick && e(a, b) >= 0.0 && e(b, c) >= 0.0 && e(c, a) >= 0.0 {
-        return ((weights(tri, pf), pf), 0.0);
+    let (e_ab, e_bc, e_ca) = (e(a, b), e(b, c), e(c, a));
+    if tri.thick && e_ab >= 0.0 && e_bc >= 0.0 && e_ca >= 0.0 {
+        return ((weights([e_bc, e_ca, e_ab]), pf), 0.0);
     }
     let v = tri.f;
     let mut best = (([0.0; 3], [0.0; 2]), f64::INFINITY);
@@ -516,6 +563,35 @@ mod tests {
                     assert_ne!(owns(a, b), owns(b, a), "{a:?} {b:?}");
                 }
             }
+        }
+    }
+
+    /// The edge equations give the fill rule's answer on every point, including points exactly
+    /// on edges and vertices (a lattice of coarse corners makes those common).
+    #[test]
+    fn edge_equations_agree_with_the_fill_rule() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |m: i64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as i64
+        };
+        let mut checked = 0;
+        while checked < 2000 {
+            // Corners on a coarse lattice so that sample points fall on edges and corners.
+            let q = |v: i64| v * (FIXED / 4);
+            let f = [0, 0, 0].map(|_| [q(next(24)) as f64 / FIXED as f64, q(next(24)) as f64 / FIXED as f64]);
+            let uv = f.map(|c| Vec2::new(c[0] as f32 / 8.0, c[1] as f32 / 8.0));
+            let Some(tri) = prepare(uv, 8.0, 8.0) else { continue };
+            let edges = EdgeEquations::new(&tri);
+            for y in 0..8 * 8 {
+                for x in 0..8 * 8 {
+                    let p = [x * FIXED / 8, y * FIXED / 8];
+                    assert_eq!(edges.contains(p), inside(&tri, p), "{:?} at {p:?}", tri.p);
+                }
+            }
+            checked += 1;
         }
     }
 }
