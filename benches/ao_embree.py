@@ -1,18 +1,25 @@
-"""Embree on exactly kiln's AO rays: the peer for kiln's ray-throughput target.
+"""Embree and kiln on exactly the same rays, interleaved: the peer for kiln's ray-throughput target.
 
-`cargo run --release -p kiln-bake --example ao_bench -- --dump-rays DIR` writes, per case, the rays of
-every 16th texel of a 256-spp bake (DIR/<case>.rays: little-endian f32 ox oy oz dx dy dz tmax), the
-scene's triangles (DIR/<case>.tris: f32 x 9 per triangle), kiln's any-hit results (DIR/<case>.hits: u8)
-and kiln's single-thread any-hit throughput on them (DIR/<case>.kiln_mrays, Mrays per thread CPU-second,
-best of 3). This script traces the same rays with Embree 4 through embreex (OCCLUDED queries, tnear 0,
-one thread: embreex's run() is a serial loop) and prints Mrays per thread CPU-second (best of 3), the
-agreement with kiln and kiln's throughput as a fraction of Embree's.
+`cargo run --release -p kiln-bake --example ao_bench -- --dump-rays DIR --rays-only` writes, per case, the
+rays of every 16th texel of a 256-spp AO bake (DIR/<case>.rays: little-endian f32 ox oy oz dx dy dz tmax)
+and the scene's triangles (DIR/<case>.tris: f32 x 9 per triangle); `ray_bench gen MESH DIR NAME` writes
+AO-like (NAME_ao) and normal-bake-like (NAME_nbake) ray sets for any mesh. For every ray set in DIR this
+script alternates, `--reps` times (the order flipped every other repetition): kiln
+(`target/release/examples/ray_bench time`, one process per measurement, one thread) and Embree 4 through
+embreex (tnear 0, one thread: embreex's run() is a serial loop), any-hit (`OCCLUDED`) and, with
+`--closest`, closest hit (`output=1`). Throughput is Mrays per CPU-second of the tracing thread
+(`time.thread_time()`; kiln: /proc/thread-self/schedstat); the table has medians, the agreement of the
+answers (any: hit flags; closest: hit triangle ids) and kiln / Embree.
 
-    .venv/bin/pip install embreex==4.4.0.post1
-    .venv/bin/python benches/ao_embree.py target/ao-bench/rays
+    python3 -m venv .venv && .venv/bin/pip install embreex==4.4.0.post1 numpy
+    cargo build --release -p kiln-bake --example ray_bench
+    .venv/bin/python benches/ao_embree.py target/ao-bench/rays [--reps 5] [--closest] [--cases spot,monkey]
 """
 
-import sys
+import argparse
+import json
+import statistics
+import subprocess
 import time
 from pathlib import Path
 
@@ -20,36 +27,90 @@ import numpy as np
 from embreex import rtcore_scene as rtcs
 from embreex.mesh_construction import TriangleMesh
 
+KILN = Path(__file__).resolve().parent.parent / "target/release/examples/ray_bench"
 
-def main(folder: Path) -> None:
-    print("| case | rays | occluded % | agreement | Embree (embreex) Mrays/CPU-s | kiln Mrays/CPU-s | kiln / Embree |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    for rays_path in sorted(folder.glob("*.rays")):
-        case = rays_path.stem
-        rays = np.fromfile(rays_path, dtype="<f4").reshape(-1, 7)
-        tris = np.fromfile(folder / f"{case}.tris", dtype="<f4").reshape(-1, 3, 3)
-        kiln_hits = np.fromfile(folder / f"{case}.hits", dtype=np.uint8).astype(bool)
-        kiln_mrays = float((folder / f"{case}.kiln_mrays").read_text())
-        scene = rtcs.EmbreeScene()
-        vertices = tris.reshape(-1, 3).astype(np.float32)
-        faces = np.arange(len(vertices), dtype=np.int32).reshape(-1, 3)
-        TriangleMesh(scene, vertices, faces)
-        origins = np.ascontiguousarray(rays[:, 0:3])
-        dirs = np.ascontiguousarray(rays[:, 3:6])
-        tmax = np.ascontiguousarray(rays[:, 6])
-        best = float("inf")
-        for _ in range(3):
-            t0 = time.thread_time()
-            geom = scene.run(origins, dirs, dists=tmax.copy(), query="OCCLUDED")
-            best = min(best, time.thread_time() - t0)
-        hits = np.asarray(geom) != -1
-        embree_mrays = len(rays) / best / 1e6
-        agree = float(np.mean(hits == kiln_hits))
-        print(
-            f"| {case} | {len(rays)} | {100 * hits.mean():.2f} | {100 * agree:.4f}% | {embree_mrays:.2f} | "
-            f"{kiln_mrays:.2f} | {kiln_mrays / embree_mrays:.2f} |"
-        )
+
+def kiln_run(folder: Path, case: str, query: str) -> dict:
+    out = subprocess.run([str(KILN), "time", str(folder), case, query], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def embree_scene(tris: np.ndarray):
+    t0 = time.perf_counter()
+    scene = rtcs.EmbreeScene()
+    vertices = tris.reshape(-1, 3).astype(np.float32)
+    faces = np.arange(len(vertices), dtype=np.int32).reshape(-1, 3)
+    TriangleMesh(scene, vertices, faces)
+    # The BVH is built at the first query.
+    scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=np.ones(1, np.float32), query="OCCLUDED")
+    return scene, (time.perf_counter() - t0) * 1e3
+
+
+def embree_run(scene, rays: np.ndarray, query: str):
+    origins = np.ascontiguousarray(rays[:, 0:3])
+    dirs = np.ascontiguousarray(rays[:, 3:6])
+    tmax = np.ascontiguousarray(rays[:, 6])
+    t0 = time.thread_time()
+    if query == "any":
+        res = scene.run(origins, dirs, dists=tmax.copy(), query="OCCLUDED")
+        seconds = time.thread_time() - t0
+        answer = np.asarray(res) != -1
+    else:
+        res = scene.run(origins, dirs, dists=tmax.copy(), output=1)
+        seconds = time.thread_time() - t0
+        answer = np.asarray(res["primID"]).astype(np.int32)
+    return len(rays) / seconds / 1e6, answer
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("folder", nargs="?", default="target/ao-bench/rays", type=Path)
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--closest", action="store_true", help="also time closest-hit queries")
+    ap.add_argument("--cases", help="comma-separated ray sets (default: every *.rays in the folder)")
+    args = ap.parse_args()
+    cases = sorted(p.stem for p in args.folder.glob("*.rays"))
+    if args.cases:
+        cases = [c for c in cases if c in args.cases.split(",")]
+    queries = ["any", "closest"] if args.closest else ["any"]
+    print(
+        "| ray set | triangles | rays | query | hit % | agreement | Embree (embreex) Mrays/CPU-s | kiln Mrays/CPU-s "
+        "| **kiln / Embree** | kiln / Embree per rep (min–max) | build ms kiln / embreex |"
+    )
+    print("|---|---:|---:|---|---:|---:|---:|---:|---:|---|---|")
+    for case in cases:
+        rays = np.fromfile(args.folder / f"{case}.rays", dtype="<f4").reshape(-1, 7)
+        tris = np.fromfile(args.folder / f"{case}.tris", dtype="<f4").reshape(-1, 3, 3)
+        scene, embree_build = embree_scene(tris)
+        for query in queries:
+            kiln, embree, ratios, builds = [], [], [], []
+            e_answer = None
+            for rep in range(args.reps):
+                if rep % 2 == 0:
+                    k = kiln_run(args.folder, case, query)
+                    e, e_answer = embree_run(scene, rays, query)
+                else:
+                    e, e_answer = embree_run(scene, rays, query)
+                    k = kiln_run(args.folder, case, query)
+                kiln.append(k["mrays"])
+                embree.append(e)
+                ratios.append(k["mrays"] / e)
+                builds.append(k["build_ms"])
+            if query == "any":
+                k_answer = np.fromfile(args.folder / f"{case}.any.kiln", dtype=np.uint8).astype(bool)
+                hit = e_answer.mean()
+            else:
+                k_answer = np.fromfile(args.folder / f"{case}.closest.kiln", dtype="<i4")
+                hit = (e_answer != -1).mean()
+            agree = float(np.mean(k_answer == e_answer))
+            km, em = statistics.median(kiln), statistics.median(embree)
+            print(
+                f"| {case} | {len(tris)} | {len(rays)} | {query} | {100 * hit:.2f} | {100 * agree:.4f}% | {em:.2f} | "
+                f"{km:.2f} | **{km / em:.2f}** | {min(ratios):.2f}–{max(ratios):.2f} | "
+                f"{statistics.median(builds):.1f} / {embree_build:.1f} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1] if len(sys.argv) > 1 else "target/ao-bench/rays"))
+    main()

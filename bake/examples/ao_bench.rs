@@ -6,8 +6,10 @@
 //! ```sh
 //! cargo run --release -p kiln-bake --example ao_bench -- [--resolution 512] [--samples 16,64,256,1024]
 //!     [--converged 4096] [--cases spot,monkey] [--json target/ao-bench/ao.json] [--svg benches/ao.svg]
-//!     [--dump-rays target/ao-bench/rays]
+//!     [--dump-rays target/ao-bench/rays] [--rays-only]
 //! ```
+//! `--rays-only` skips the bakes and only dumps the rays (with `--dump-rays`): seconds, not the
+//! minutes a converged bake takes.
 //! Converged bakes are cached in `target/ao-bench/` (delete to recompute). Times are wall clock
 //! and process CPU seconds (`/proc/self/stat`), so figures from a loaded machine can be read per
 //! CPU-second.
@@ -109,8 +111,16 @@ fn main() {
     let mut json_cases = Vec::new();
     let mut chart = Vec::new();
     println!("kiln AO benchmark, {res}x{res}, wide kernel: {}", kiln_bake::ray::wide_kernel_available());
+    let rays_only = args.iter().any(|a| a == "--rays-only");
     for case in CASES.iter().filter(|c| cases.iter().any(|n| n == c.name)) {
         let mesh = read_mesh(&reference.join(case.mesh)).expect("mesh");
+        if rays_only {
+            match opt("--dump-rays") {
+                Some(dir) => dump_rays(&mesh, res, case, Path::new(&dir)),
+                None => eprintln!("ao_bench: --rays-only needs --dump-rays DIR"),
+            }
+            continue;
+        }
         let mask_path = if res == 512 {
             reference.join(format!("ao/{}_mask_raster.png", case.name))
         } else {

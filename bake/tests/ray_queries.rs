@@ -1,5 +1,6 @@
 //! Ray queries: closest hit (id, barycentrics, t), any-hit with a maximum distance, back faces,
-//! multi-mesh ids, and the obvhs traps the wrapper handles (-0.0 directions, the 1e-4 near cull).
+//! multi-mesh ids, and the traps of BVH kernels that kiln's avoids (-0.0 directions, which obvhs 0.4's
+//! CWBVH missed, and a near cull, which it applied at 1e-4 units).
 
 use glam::Vec3;
 use kiln_bake::mesh::Mesh;
@@ -64,7 +65,8 @@ fn any_hit_respects_the_maximum_distance_and_back_faces() {
 
 #[test]
 fn negative_zero_direction_components_still_hit() {
-    // obvhs 0.4 CWBVH misses rays with a -0.0 component; the wrapper must not.
+    // obvhs 0.4 CWBVH missed rays with a -0.0 component (slab planes chosen by `d < 0`); kiln's
+    // kernel chooses them by the sign bit of 1/d.
     let scene = Scene::new(&[&square(0.0, 1.0)]);
     let d = Vec3::new(-0.0, -0.0, -1.0);
     assert!(scene.occluded(Vec3::new(0.3, 0.3, 1.0), d, f32::INFINITY, u32::MAX));
@@ -73,8 +75,8 @@ fn negative_zero_direction_components_still_hit() {
 
 #[test]
 fn tiny_scenes_keep_near_hits() {
-    // A 2 mm object: hits at 5e-5 units are below obvhs' fixed 1e-4 node cull unless the wrapper
-    // rescales the scene.
+    // A 2 mm object: hits at 5e-5 units (obvhs' CWBVH culled boxes nearer than 1e-4 units; kiln's
+    // kernel has no near cull).
     let s = 1e-3;
     let scene = Scene::new(&[&square(0.0, s), &square(5e-5, s)]);
     let o = Vec3::new(1e-4, 2e-4, 0.0);

@@ -1,0 +1,271 @@
+//! The wide BVH the ray kernels traverse, and how it is built.
+//!
+//! Layout (after Wald et al. 2008, *Getting Rid of Packets*, and Embree's BVH8 with `Triangle4`
+//! leaves): every inner [`Node`] has [`WIDTH`] = 8 child slots whose boxes are stored
+//! structure-of-arrays (all min x, then all max x, …), so one 8-lane slab test checks every child
+//! at once; leaves are runs of [`Packet`]s, four triangles each, stored structure-of-arrays with
+//! precomputed edges and normal so four triangles are tested at once.
+//!
+//! Build: obvhs 0.4 builds a binary BVH (PLOC, Meister & Bittner 2018, with reinsertion; one
+//! triangle per leaf), which is collapsed top-down into 8-wide nodes by repeatedly opening the
+//! child with the largest surface area (Wald et al. 2008); any subtree of at most four triangles
+//! becomes one leaf packet. Child boxes are padded outward by a few ULPs-worth of their size so
+//! that the slab test's rounding never culls a box whose triangle the triangle test would hit.
+//! Degenerate triangles (zero normal) and triangles with non-finite corners are left out: they
+//! can never be hit.
+
+use glam::Vec3;
+use obvhs::bvh2::{builder::build_bvh2_from_tris, Bvh2};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+
+/// Children per inner node.
+pub(super) const WIDTH: usize = 8;
+/// Triangles per leaf packet.
+pub(super) const PACKET: usize = 4;
+/// Set on a child reference that names a leaf (a run of packets) rather than an inner node.
+pub(super) const LEAF: u32 = 1 << 31;
+const COUNT_SHIFT: u32 = 27;
+const FIRST_MASK: u32 = (1 << COUNT_SHIFT) - 1;
+
+/// A leaf reference: `count` (1..=16) packets from `first`.
+fn leaf_ref(first: u32, count: u32) -> u32 {
+    LEAF | ((count - 1) << COUNT_SHIFT) | first
+}
+
+/// The packets `(first, count)` a leaf reference names.
+#[inline(always)]
+pub(super) fn leaf_range(r: u32) -> (usize, usize) {
+    ((r & FIRST_MASK) as usize, (((r & !LEAF) >> COUNT_SHIFT) + 1) as usize)
+}
+
+/// An 8-wide inner node: child boxes as structure-of-arrays planes, then child references.
+///
+/// `planes[2a]` holds the children's minimum along axis `a`, `planes[2a + 1]` their maximum. An
+/// unused slot has an empty box (min +∞, max −∞), which no finite ray enters.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+pub(super) struct Node {
+    pub planes: [[f32; WIDTH]; 6],
+    pub child: [u32; WIDTH],
+}
+
+/// Four triangles, structure-of-arrays: corner `v0`, `f1 = v0 - v1`, `e2 = v2 - v0` and the
+/// unnormalised normal `ng = (v1 - v0) × (v2 - v0)`, component by component, and global ids.
+/// Unused lanes hold a zero triangle (`ng = 0`, never hit).
+#[derive(Clone, Copy)]
+#[repr(C, align(16))]
+pub(super) struct Packet {
+    pub v0: [[f32; PACKET]; 3],
+    pub f1: [[f32; PACKET]; 3],
+    pub e2: [[f32; PACKET]; 3],
+    pub ng: [[f32; PACKET]; 3],
+    pub id: [u32; PACKET],
+}
+
+/// The precomputed data of one triangle, as the kernels use it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Prepared {
+    pub v0: Vec3,
+    pub f1: Vec3,
+    pub e2: Vec3,
+    pub ng: Vec3,
+}
+
+impl Prepared {
+    /// The kernels' form of triangle `(a, b, c)`; `None` if it can never be hit (non-finite
+    /// corners or a zero normal).
+    pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Option<Prepared> {
+        let e1 = b - a;
+        let e2 = c - a;
+        let ng = cross(e1, e2);
+        let ok = a.is_finite() && b.is_finite() && c.is_finite() && ng.is_finite() && ng != Vec3::ZERO;
+        ok.then_some(Prepared { v0: a, f1: -e1, e2, ng })
+    }
+}
+
+/// `a × b`, written out so every kernel computes it with the same operations.
+#[inline(always)]
+pub(super) fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x)
+}
+
+/// The wide BVH over a scene's triangles.
+pub(super) struct WideBvh {
+    /// Inner nodes; `nodes[0]` is the root when `root` is not a leaf.
+    pub nodes: Vec<Node>,
+    pub packets: Vec<Packet>,
+    /// The root reference (an inner node index or a leaf reference).
+    pub root: u32,
+    /// Stack entries a traversal can need at most.
+    pub stack_capacity: usize,
+}
+
+/// Axis-aligned box (internal to the build).
+#[derive(Clone, Copy)]
+struct Bounds {
+    min: Vec3,
+    max: Vec3,
+}
+
+impl WideBvh {
+    /// Builds the BVH over the triangles `tris` (which must all pass [`Prepared::new`]), whose
+    /// global ids are `ids`; `None` when there are none.
+    pub fn build(tris: &[Triangle], ids: &[u32]) -> Option<WideBvh> {
+        if tris.is_empty() {
+            return None;
+        }
+        let params = BvhBuildParams { max_prims_per_leaf: 1, ..BvhBuildParams::medium_build() };
+        let bvh2 = build_bvh2_from_tris(tris, params, &mut Default::default());
+        // Triangles below each BVH2 node (children follow their parents in obvhs' layout).
+        let counts = subtree_counts(&bvh2);
+        let bounds = |n: usize| {
+            let a = bvh2.nodes[n].aabb();
+            Bounds { min: a.min.into(), max: a.max.into() }
+        };
+        let mut out = WideBvh { nodes: Vec::new(), packets: Vec::new(), root: 0, stack_capacity: 0 };
+        let mut max_depth = 1usize;
+        if counts[0] as usize <= PACKET || bvh2.nodes[0].is_leaf() {
+            out.root = out.leaf(&bvh2, 0, tris, ids);
+        } else {
+            // (BVH2 node, wide node to fill, depth of that wide node).
+            let mut work = vec![(0usize, 0usize, 1usize)];
+            out.nodes.push(EMPTY_NODE);
+            while let Some((n2, wide, depth)) = work.pop() {
+                max_depth = max_depth.max(depth);
+                let first = bvh2.nodes[n2].first_index as usize;
+                let mut members: Vec<usize> = vec![first, first + 1];
+                while members.len() < WIDTH {
+                    // Open the largest child that is too big for one leaf packet.
+                    let pick = members
+                        .iter()
+                        .enumerate()
+                        .filter(|&(_, &m)| counts[m] as usize > PACKET && !bvh2.nodes[m].is_leaf())
+                        .max_by(|a, b| {
+                            bvh2.nodes[*a.1]
+                                .aabb()
+                                .half_area()
+                                .total_cmp(&bvh2.nodes[*b.1].aabb().half_area())
+                        })
+                        .map(|(i, _)| i);
+                    let Some(i) = pick else { break };
+                    let f = bvh2.nodes[members[i]].first_index as usize;
+                    members[i] = f;
+                    members.push(f + 1);
+                }
+                for (slot, &m) in members.iter().enumerate() {
+                    let b = pad(bounds(m));
+                    let node = &mut out.nodes[wide];
+                    for a in 0..3 {
+                        node.planes[2 * a][slot] = b.min[a];
+                        node.planes[2 * a + 1][slot] = b.max[a];
+                    }
+                    let r = if counts[m] as usize <= PACKET || bvh2.nodes[m].is_leaf() {
+                        out.leaf(&bvh2, m, tris, ids)
+                    } else {
+                        let index = out.nodes.len() as u32;
+                        out.nodes.push(EMPTY_NODE);
+                        work.push((m, index as usize, depth + 1));
+                        index
+                    };
+                    out.nodes[wide].child[slot] = r;
+                }
+            }
+        }
+        // Each level of the path holds at most WIDTH - 1 pending siblings.
+        out.stack_capacity = max_depth * (WIDTH - 1) + WIDTH;
+        Some(out)
+    }
+
+    /// Appends the triangles below BVH2 node `n` as one leaf (packets of four) and returns its
+    /// reference.
+    fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[Triangle], ids: &[u32]) -> u32 {
+        let mut prims = Vec::new();
+        let mut stack = vec![n];
+        while let Some(m) = stack.pop() {
+            let node = &bvh2.nodes[m];
+            let first = node.first_index as usize;
+            if node.is_leaf() {
+                prims.extend(bvh2.primitive_indices[first..first + node.prim_count as usize].iter().copied());
+            } else {
+                stack.push(first + 1);
+                stack.push(first);
+            }
+        }
+        let first = self.packets.len() as u32;
+        for chunk in prims.chunks(PACKET) {
+            let mut p = EMPTY_PACKET;
+            for (lane, &prim) in chunk.iter().enumerate() {
+                let tri = &tris[prim as usize];
+                let t = Prepared::new(tri.v0.into(), tri.v1.into(), tri.v2.into()).unwrap_or(ZERO_TRIANGLE);
+                for a in 0..3 {
+                    p.v0[a][lane] = t.v0[a];
+                    p.f1[a][lane] = t.f1[a];
+                    p.e2[a][lane] = t.e2[a];
+                    p.ng[a][lane] = t.ng[a];
+                }
+                p.id[lane] = ids[prim as usize];
+            }
+            self.packets.push(p);
+        }
+        // A BVH2 leaf holds one triangle (`max_prims_per_leaf: 1`), so a leaf has at most
+        // PACKET triangles; longer runs (never built) would still be encoded up to 16 packets.
+        let count = (self.packets.len() as u32 - first).clamp(1, 16);
+        leaf_ref(first, count)
+    }
+}
+
+const EMPTY_NODE: Node = Node {
+    planes: [
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+    ],
+    child: [LEAF; WIDTH],
+};
+
+/// The lanes of an unused packet slot: never hit.
+const ZERO_TRIANGLE: Prepared = Prepared { v0: Vec3::ZERO, f1: Vec3::ZERO, e2: Vec3::ZERO, ng: Vec3::ZERO };
+
+const EMPTY_PACKET: Packet = Packet {
+    v0: [[0.0; PACKET]; 3],
+    f1: [[0.0; PACKET]; 3],
+    e2: [[0.0; PACKET]; 3],
+    ng: [[0.0; PACKET]; 3],
+    id: [u32::MAX; PACKET],
+};
+
+/// `b` grown outward by 2⁻²⁰ of its largest coordinate magnitude plus 2⁻¹⁶ of its largest
+/// extent: far above the slab test's rounding (a few ULPs of the coordinates and of `t`), far
+/// below anything that costs traversal time.
+fn pad(b: Bounds) -> Bounds {
+    let mag = b.min.abs().max(b.max.abs()).max_element();
+    let ext = (b.max - b.min).max_element();
+    let e = mag * (1.0 / 1048576.0) + ext * (1.0 / 65536.0) + f32::MIN_POSITIVE;
+    Bounds { min: b.min - Vec3::splat(e), max: b.max + Vec3::splat(e) }
+}
+
+/// Triangles in each BVH2 node's subtree.
+fn subtree_counts(bvh2: &Bvh2) -> Vec<u32> {
+    let mut counts = vec![0u32; bvh2.nodes.len()];
+    // Post-order over an explicit stack (obvhs' node order is not guaranteed bottom-up).
+    let mut stack = vec![(0usize, false)];
+    while let Some((n, done)) = stack.pop() {
+        let node = &bvh2.nodes[n];
+        if node.is_leaf() {
+            counts[n] = node.prim_count;
+        } else if done {
+            let f = node.first_index as usize;
+            counts[n] = counts[f] + counts[f + 1];
+        } else {
+            let f = node.first_index as usize;
+            stack.push((n, true));
+            stack.push((f, false));
+            stack.push((f + 1, false));
+        }
+    }
+    counts
+}

@@ -1,0 +1,480 @@
+//! The traversal kernels: an 8-lane slab test per node, a 4-lane Möller–Trumbore test per leaf
+//! packet, any-hit (first hit ends the query) and closest hit (the current best `t` shrinks the
+//! ray, nearer children are visited first and farther stack entries are dropped).
+//!
+//! Two implementations of the lane operations ([`Lanes`]) share one traversal: [`Portable`]
+//! (plain lane loops, any CPU) and, on x86-64, `Avx2` (`std::arch` intrinsics, used when the CPU
+//! has AVX2). They perform the same IEEE operations in the same order — sub, mul, add, div,
+//! compares, `max(a, b) = if a > b { a } else { b }` and `min(a, b) = if a < b { a } else { b }`
+//! (the SSE/AVX `max`/`min` semantics, NaN in `a` yields `b`), no FMA — so they return the same
+//! bits, and the traversal visits the same nodes in the same order with either.
+//!
+//! Triangle test (Möller & Trumbore 1997 in the form Embree uses, division-free until a hit):
+//! with `c = v0 - o`, `r = c × d`, `den = ng · d`, and `s` the sign of `den`,
+//! `U = s·(e2 · r)`, `V = s·(f1 · r)`, `T = s·(ng · c)`; the ray hits when `den ≠ 0`, `U ≥ 0`,
+//! `V ≥ 0`, `U + V ≤ |den|`, `T > 0` (as in Embree: a ray does not hit a surface it starts on,
+//! at `t = 0`) and `t = T / |den|` is below the ray's limit. Both faces
+//! hit; a degenerate triangle (`ng = 0`) never does. Barycentrics are `u = U/|den|` (weight of
+//! v1) and `v = V/|den|` (weight of v2).
+
+use super::bvh::{leaf_range, Node, Packet, Prepared, WideBvh, LEAF, PACKET, WIDTH};
+use glam::Vec3;
+use std::mem::MaybeUninit;
+
+/// A ray prepared for traversal.
+#[derive(Clone, Copy)]
+pub(super) struct RayPre {
+    pub o: [f32; 3],
+    pub d: [f32; 3],
+    /// `1 / d` per axis (±∞ for a ±0 component, so a -0.0 component is handled like any other).
+    pub inv: [f32; 3],
+    /// Index into `Node::planes` of the near plane per axis (the far one is `near ^ 1`).
+    pub near: [usize; 3],
+}
+
+impl RayPre {
+    /// `None` for a non-finite origin or direction (such a ray hits nothing).
+    #[inline(always)]
+    pub fn new(o: Vec3, d: Vec3) -> Option<RayPre> {
+        if !(o.is_finite() && d.is_finite()) {
+            return None;
+        }
+        let inv = [1.0 / d.x, 1.0 / d.y, 1.0 / d.z];
+        let near = std::array::from_fn(|a| 2 * a + inv[a].is_sign_negative() as usize);
+        Some(RayPre { o: o.to_array(), d: d.to_array(), inv, near })
+    }
+}
+
+/// `if a > b { a } else { b }` (x86 `maxps` semantics).
+#[inline(always)]
+fn mx(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `if a < b { a } else { b }` (x86 `minps` semantics).
+#[inline(always)]
+fn mn(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn flip(x: f32, sign: u32) -> f32 {
+    f32::from_bits(x.to_bits() ^ sign)
+}
+
+/// One triangle against a ray: `(T, |den|, U, V)` when the ray crosses it at `t = T/|den| > 0`
+/// (any distance), else `None`. The scalar statement of what every lane of every kernel
+/// computes.
+#[inline(always)]
+pub(super) fn triangle_test(t: &Prepared, o: Vec3, d: Vec3) -> Option<(f32, f32, f32, f32)> {
+    let c = t.v0 - o;
+    let r = super::bvh::cross(c, d);
+    let den = t.ng.x * d.x + t.ng.y * d.y + t.ng.z * d.z;
+    let s = den.to_bits() & 0x8000_0000;
+    let abs = f32::from_bits(den.to_bits() & 0x7fff_ffff);
+    let u = flip(t.e2.x * r.x + t.e2.y * r.y + t.e2.z * r.z, s);
+    let v = flip(t.f1.x * r.x + t.f1.y * r.y + t.f1.z * r.z, s);
+    let tt = flip(t.ng.x * c.x + t.ng.y * c.y + t.ng.z * c.z, s);
+    (den != 0.0 && u >= 0.0 && v >= 0.0 && u + v <= abs && tt > 0.0).then_some((tt, abs, u, v))
+}
+
+/// The lane operations a traversal needs.
+pub(super) trait Lanes {
+    /// Slab test of the ray against the node's children over `[0, tmax]`: the bit mask of the
+    /// children it enters, and their entry distances in `tn`.
+    fn node(&self, node: &Node, tmax: f32, tn: &mut [f32; WIDTH]) -> u32;
+    /// The lanes of `p` the ray crosses at `t < tmax`, excluding triangle `skip`.
+    fn packet_any(&self, p: &Packet, tmax: f32, skip: u32) -> u32;
+    /// The lanes of `p` the ray crosses at `t ≤ tmax`, and their distances.
+    fn packet_closest(&self, p: &Packet, tmax: f32, t: &mut [f32; PACKET]) -> u32;
+}
+
+/// Plain lane loops: the reference kernel, for every CPU.
+pub(super) struct Portable(pub RayPre);
+
+// Lane loops index several arrays by lane, as the SIMD kernel's lanes do.
+#[allow(clippy::needless_range_loop)]
+impl Lanes for Portable {
+    #[inline(always)]
+    fn node(&self, node: &Node, tmax: f32, tn: &mut [f32; WIDTH]) -> u32 {
+        let r = &self.0;
+        let mut mask = 0;
+        for i in 0..WIDTH {
+            let mut t0 = 0.0f32;
+            let mut t1 = tmax;
+            for a in (0..3).rev() {
+                let n = (node.planes[r.near[a]][i] - r.o[a]) * r.inv[a];
+                let f = (node.planes[r.near[a] ^ 1][i] - r.o[a]) * r.inv[a];
+                t0 = mx(n, t0);
+                t1 = mn(f, t1);
+            }
+            tn[i] = t0;
+            mask |= ((t0 <= t1) as u32) << i;
+        }
+        mask
+    }
+
+    #[inline(always)]
+    fn packet_any(&self, p: &Packet, tmax: f32, skip: u32) -> u32 {
+        let mut t = [0.0; PACKET];
+        let m = self.packet_closest(p, f32::INFINITY, &mut t);
+        let mut mask = 0;
+        for i in 0..PACKET {
+            mask |= ((m >> i & 1 != 0 && t[i] < tmax && p.id[i] != skip) as u32) << i;
+        }
+        mask
+    }
+
+    #[inline(always)]
+    fn packet_closest(&self, p: &Packet, tmax: f32, t: &mut [f32; PACKET]) -> u32 {
+        let (o, d) = (Vec3::from_array(self.0.o), Vec3::from_array(self.0.d));
+        let mut mask = 0;
+        for i in 0..PACKET {
+            let tri = lane(p, i);
+            if let Some((tt, abs, _, _)) = triangle_test(&tri, o, d) {
+                let tv = tt / abs;
+                t[i] = tv;
+                mask |= ((tv <= tmax) as u32) << i;
+            }
+        }
+        mask
+    }
+}
+
+/// Lane `i` of packet `p`.
+#[inline(always)]
+pub(super) fn lane(p: &Packet, i: usize) -> Prepared {
+    let g = |a: &[[f32; PACKET]; 3]| Vec3::new(a[0][i], a[1][i], a[2][i]);
+    Prepared { v0: g(&p.v0), f1: g(&p.f1), e2: g(&p.e2), ng: g(&p.ng) }
+}
+
+/// One entry of the traversal stack: a child reference and its entry distance.
+#[derive(Clone, Copy)]
+pub(super) struct Entry {
+    node: u32,
+    t: f32,
+}
+
+/// Traversal stack storage: on the call stack when the tree is shallow enough (always, short of
+/// pathological inputs), else on the heap.
+const INLINE_STACK: usize = 256;
+
+/// Runs `f` with a stack of at least `capacity` entries.
+#[inline(always)]
+pub(super) fn with_stack<R>(capacity: usize, f: impl FnOnce(&mut [MaybeUninit<Entry>]) -> R) -> R {
+    if capacity <= INLINE_STACK {
+        let mut s = [MaybeUninit::<Entry>::uninit(); INLINE_STACK];
+        f(&mut s)
+    } else {
+        let mut s = vec![MaybeUninit::<Entry>::uninit(); capacity];
+        f(&mut s)
+    }
+}
+
+/// Any-hit: whether the ray hits a triangle other than `skip` at `t < tmax`.
+///
+/// `stack` must hold `bvh.stack_capacity` entries.
+#[inline(always)]
+pub(super) fn occluded<L: Lanes>(
+    bvh: &WideBvh,
+    k: &L,
+    tmax: f32,
+    skip: u32,
+    stack: &mut [MaybeUninit<Entry>],
+) -> bool {
+    debug_assert!(stack.len() >= bvh.stack_capacity);
+    let mut sp = 0usize;
+    let mut cur = bvh.root;
+    let mut tn = [0.0f32; WIDTH];
+    loop {
+        if cur & LEAF == 0 {
+            // SAFETY: inner references are indices into `nodes` (built so).
+            let node = unsafe { bvh.nodes.get_unchecked(cur as usize) };
+            let mut mask = k.node(node, tmax, &mut tn);
+            if mask != 0 {
+                let first = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                while mask != 0 {
+                    let i = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    // SAFETY: at most WIDTH - 1 entries per level of the path, and the
+                    // capacity covers the tree's depth (`WideBvh::stack_capacity`).
+                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[i], t: 0.0 }) };
+                    sp += 1;
+                }
+                cur = node.child[first];
+                continue;
+            }
+        } else {
+            let (first, count) = leaf_range(cur);
+            for p in &bvh.packets[first..first + count] {
+                if k.packet_any(p, tmax, skip) != 0 {
+                    return true;
+                }
+            }
+        }
+        if sp == 0 {
+            return false;
+        }
+        sp -= 1;
+        // SAFETY: entries below `sp` were written.
+        cur = unsafe { stack.get_unchecked(sp).assume_init() }.node;
+    }
+}
+
+/// The best hit so far of a closest-hit query.
+#[derive(Clone, Copy)]
+pub(super) struct Best {
+    pub t: f32,
+    pub id: u32,
+    /// Packet index and lane of the hit.
+    pub packet: u32,
+    pub lane: u32,
+    pub found: bool,
+}
+
+/// Closest hit among triangles for which `accept(id)` holds, at `t < tmax`; ties in `t` go to
+/// the lower triangle id, so the answer does not depend on the traversal order.
+///
+/// `stack` must hold `bvh.stack_capacity` entries.
+#[inline(always)]
+pub(super) fn closest<L: Lanes>(
+    bvh: &WideBvh,
+    k: &L,
+    tmax: f32,
+    accept: &mut impl FnMut(u32) -> bool,
+    stack: &mut [MaybeUninit<Entry>],
+) -> Best {
+    debug_assert!(stack.len() >= bvh.stack_capacity);
+    let mut best = Best { t: tmax, id: u32::MAX, packet: 0, lane: 0, found: false };
+    let mut sp = 0usize;
+    let mut cur = bvh.root;
+    let mut tn = [0.0f32; WIDTH];
+    let mut tl = [0.0f32; PACKET];
+    'outer: loop {
+        if cur & LEAF == 0 {
+            // SAFETY: inner references are indices into `nodes` (built so).
+            let node = unsafe { bvh.nodes.get_unchecked(cur as usize) };
+            let mut mask = k.node(node, best.t, &mut tn);
+            if mask != 0 {
+                let a = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    cur = node.child[a];
+                    continue;
+                }
+                let b = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    let (near, far) = if tn[b] < tn[a] { (b, a) } else { (a, b) };
+                    // SAFETY: see `occluded`.
+                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[far], t: tn[far] }) };
+                    sp += 1;
+                    cur = node.child[near];
+                    continue;
+                }
+                // Three or more: push all, then order the pushed run so the nearest is on top
+                // (insertion sort, stable, so equal distances keep slot order).
+                let base = sp;
+                for i in [a, b] {
+                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[i], t: tn[i] }) };
+                    sp += 1;
+                }
+                while mask != 0 {
+                    let i = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[i], t: tn[i] }) };
+                    sp += 1;
+                }
+                // SAFETY: entries base..sp were just written.
+                let run =
+                    unsafe { &mut *(&mut stack[base..sp] as *mut [MaybeUninit<Entry>] as *mut [Entry]) };
+                for i in 1..run.len() {
+                    let e = run[i];
+                    let mut j = i;
+                    // Descending by t: larger distances deeper in the stack.
+                    while j > 0 && run[j - 1].t < e.t {
+                        run[j] = run[j - 1];
+                        j -= 1;
+                    }
+                    run[j] = e;
+                }
+                sp -= 1;
+                cur = run[run.len() - 1].node;
+                continue;
+            }
+        } else {
+            let (first, count) = leaf_range(cur);
+            for pi in first..first + count {
+                let p = &bvh.packets[pi];
+                let mut m = k.packet_closest(p, best.t, &mut tl);
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let (t, id) = (tl[i], p.id[i]);
+                    let better =
+                        if best.found { t < best.t || (t == best.t && id < best.id) } else { t < best.t };
+                    if better && accept(id) {
+                        best = Best { t, id, packet: pi as u32, lane: i as u32, found: true };
+                    }
+                }
+            }
+        }
+        loop {
+            if sp == 0 {
+                break 'outer;
+            }
+            sp -= 1;
+            // SAFETY: entries below `sp` were written.
+            let e = unsafe { stack.get_unchecked(sp).assume_init() };
+            if e.t <= best.t {
+                cur = e.node;
+                break;
+            }
+        }
+    }
+    best
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(super) use avx2::Avx2;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The lane operations in AVX2 intrinsics (8-lane nodes in `__m256`, 4-lane packets in
+    //! `__m128`). Only constructed when the CPU has AVX2 (`super::super::wide_kernel_available`),
+    //! and only used inside functions compiled with those features.
+
+    use super::{Lanes, Node, Packet, RayPre, PACKET, WIDTH};
+    use std::arch::x86_64::*;
+
+    /// The ray's values broadcast across lanes.
+    pub(in crate::ray) struct Avx2 {
+        ray: RayPre,
+        o8: [__m256; 3],
+        inv8: [__m256; 3],
+        o4: [__m128; 3],
+        d4: [__m128; 3],
+    }
+
+    impl Avx2 {
+        /// # Safety
+        /// The CPU must support AVX2.
+        #[inline(always)]
+        pub unsafe fn new(ray: RayPre) -> Avx2 {
+            unsafe {
+                Avx2 {
+                    ray,
+                    o8: ray.o.map(|v| _mm256_set1_ps(v)),
+                    inv8: ray.inv.map(|v| _mm256_set1_ps(v)),
+                    o4: ray.o.map(|v| _mm_set1_ps(v)),
+                    d4: ray.d.map(|v| _mm_set1_ps(v)),
+                }
+            }
+        }
+    }
+
+    impl Lanes for Avx2 {
+        #[inline(always)]
+        fn node(&self, node: &Node, tmax: f32, tn: &mut [f32; WIDTH]) -> u32 {
+            // SAFETY: `Avx2` exists only on CPUs with AVX2; `Node` is 32-byte aligned.
+            unsafe {
+                let p = node.planes.as_ptr() as *const f32;
+                let r = &self.ray;
+                let mut t0 = _mm256_setzero_ps();
+                let mut t1 = _mm256_set1_ps(tmax);
+                for a in (0..3).rev() {
+                    let n = _mm256_load_ps(p.add(r.near[a] * WIDTH));
+                    let f = _mm256_load_ps(p.add((r.near[a] ^ 1) * WIDTH));
+                    let n = _mm256_mul_ps(_mm256_sub_ps(n, self.o8[a]), self.inv8[a]);
+                    let f = _mm256_mul_ps(_mm256_sub_ps(f, self.o8[a]), self.inv8[a]);
+                    t0 = _mm256_max_ps(n, t0);
+                    t1 = _mm256_min_ps(f, t1);
+                }
+                _mm256_storeu_ps(tn.as_mut_ptr(), t0);
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32
+            }
+        }
+
+        #[inline(always)]
+        fn packet_any(&self, p: &Packet, tmax: f32, skip: u32) -> u32 {
+            // SAFETY: as in `node`; `Packet` is 16-byte aligned.
+            unsafe {
+                let (m, t) = self.packet(p);
+                if m == 0 {
+                    return 0;
+                }
+                let lt = _mm_cmp_ps::<_CMP_LT_OQ>(t, _mm_set1_ps(tmax));
+                let ids = _mm_load_si128(p.id.as_ptr() as *const __m128i);
+                let same = _mm_castsi128_ps(_mm_cmpeq_epi32(ids, _mm_set1_epi32(skip as i32)));
+                m & _mm_movemask_ps(_mm_andnot_ps(same, lt)) as u32
+            }
+        }
+
+        #[inline(always)]
+        fn packet_closest(&self, p: &Packet, tmax: f32, t: &mut [f32; PACKET]) -> u32 {
+            // SAFETY: as in `packet_any`.
+            unsafe {
+                let (m, tv) = self.packet(p);
+                if m == 0 {
+                    return 0;
+                }
+                _mm_storeu_ps(t.as_mut_ptr(), tv);
+                m & _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(tv, _mm_set1_ps(tmax))) as u32
+            }
+        }
+    }
+
+    impl Avx2 {
+        /// The lanes the ray crosses (any `t > 0`) and their `t` (meaningful in those lanes).
+        #[inline(always)]
+        unsafe fn packet(&self, p: &Packet) -> (u32, __m128) {
+            unsafe {
+                let ld = |a: &[f32; PACKET]| _mm_load_ps(a.as_ptr());
+                let [ox, oy, oz] = self.o4;
+                let [dx, dy, dz] = self.d4;
+                let cx = _mm_sub_ps(ld(&p.v0[0]), ox);
+                let cy = _mm_sub_ps(ld(&p.v0[1]), oy);
+                let cz = _mm_sub_ps(ld(&p.v0[2]), oz);
+                let rx = _mm_sub_ps(_mm_mul_ps(cy, dz), _mm_mul_ps(cz, dy));
+                let ry = _mm_sub_ps(_mm_mul_ps(cz, dx), _mm_mul_ps(cx, dz));
+                let rz = _mm_sub_ps(_mm_mul_ps(cx, dy), _mm_mul_ps(cy, dx));
+                let (nx, ny, nz) = (ld(&p.ng[0]), ld(&p.ng[1]), ld(&p.ng[2]));
+                let dot = |ax: __m128, ay: __m128, az: __m128, bx: __m128, by: __m128, bz: __m128| {
+                    _mm_add_ps(_mm_add_ps(_mm_mul_ps(ax, bx), _mm_mul_ps(ay, by)), _mm_mul_ps(az, bz))
+                };
+                let den = dot(nx, ny, nz, dx, dy, dz);
+                let sign = _mm_set1_ps(-0.0);
+                let s = _mm_and_ps(den, sign);
+                let abs = _mm_andnot_ps(sign, den);
+                let u = _mm_xor_ps(dot(ld(&p.e2[0]), ld(&p.e2[1]), ld(&p.e2[2]), rx, ry, rz), s);
+                let v = _mm_xor_ps(dot(ld(&p.f1[0]), ld(&p.f1[1]), ld(&p.f1[2]), rx, ry, rz), s);
+                let tt = _mm_xor_ps(dot(nx, ny, nz, cx, cy, cz), s);
+                let zero = _mm_setzero_ps();
+                let ok = _mm_and_ps(
+                    _mm_and_ps(_mm_cmp_ps::<_CMP_NEQ_UQ>(den, zero), _mm_cmp_ps::<_CMP_GE_OQ>(u, zero)),
+                    _mm_and_ps(
+                        _mm_cmp_ps::<_CMP_GE_OQ>(v, zero),
+                        _mm_and_ps(
+                            _mm_cmp_ps::<_CMP_LE_OQ>(_mm_add_ps(u, v), abs),
+                            _mm_cmp_ps::<_CMP_GT_OQ>(tt, zero),
+                        ),
+                    ),
+                );
+                let m = _mm_movemask_ps(ok) as u32;
+                if m == 0 {
+                    return (0, zero);
+                }
+                (m, _mm_div_ps(tt, abs))
+            }
+        }
+    }
+}

@@ -1,0 +1,284 @@
+//! Ray queries against triangle meshes: one BVH over any number of meshes, any-hit occlusion
+//! with a maximum distance, and closest hit returning the triangle, its barycentrics and the
+//! distance.
+//!
+//! kiln's own single-ray kernel, built the way Embree's is for incoherent rays (Wald et al. 2008,
+//! *Getting Rid of Packets*; Wald et al. 2014, *Embree*): an 8-wide BVH whose child boxes are
+//! stored structure-of-arrays so one 8-lane slab test checks all children of a node, leaves of
+//! four-triangle packets with precomputed edges tested at once, an any-hit that returns on the
+//! first hit, and a closest hit that shrinks the ray as it finds hits, visits nearer children
+//! first and drops stack entries behind the best hit ([`bvh`] for the layout and the build,
+//! [`kernel`] for the traversal). obvhs 0.4 still builds the binary BVH that is collapsed into
+//! the wide one. Triangles are intersected on both sides (Möller & Trumbore 1997), so back faces
+//! occlude like front faces, as in Cycles.
+//!
+//! Conventions and units:
+//! - Triangle ids are global: the triangles of the first mesh passed to [`Scene::new`] come
+//!   first, then those of the second, and so on ([`Scene::locate`] maps back).
+//! - Directions must be unit length; distances `t` are world units along the ray; a hit counts
+//!   when `0 < t < max_distance` (a ray does not hit a surface exactly at its origin).
+//! - Barycentrics are `[w0, w1, w2]`, the weights of the triangle's corners in `indices` order.
+//! - Closest-hit ties (two triangles at exactly the same `t`, e.g. a ray through a shared edge)
+//!   go to the lower triangle id, so results do not depend on the traversal order.
+//!
+//! Determinism: the kernel exists twice, a portable one and, on x86-64 CPUs with AVX2, one in
+//! `std::arch` intrinsics ([`wide_kernel_available`]). Both perform the same IEEE operations in
+//! the same order (no FMA), so results are bit-identical whichever runs, on any thread count.
+//!
+//! Traps the kernel avoids, and which matter to anyone changing it:
+//! - a direction component of `-0.0` gives `1/d = -∞`: near and far planes are chosen by the
+//!   sign bit of `1/d`, not by `d < 0`, so those rays traverse correctly (obvhs 0.4's CWBVH
+//!   missed them);
+//! - a ray parallel to a slab and starting exactly on its plane gives `0 · ∞ = NaN`: the slab
+//!   test's `max`/`min` drop a NaN, which counts the plane as inside (never a lost hit);
+//! - child boxes are padded by a few ULPs-worth of their size so rounding in the slab test never
+//!   culls a triangle the triangle test would hit; there is no near cull (obvhs' CWBVH culled
+//!   boxes nearer than 1e-4 units, which the previous wrapper dodged by rescaling the scene);
+//! - rays with a non-finite origin or direction hit nothing (no NaN reaches the traversal).
+//!
+//! Self-intersection: [`Scene::offset_origin`] moves a surface point along its geometric normal
+//! by a scale-aware distance (32 ULPs of the point's largest coordinate plus 1e-7 of the scene
+//! diagonal, which keeps it tiny next to the geometry even when a huge occluder sets the
+//! diagonal; after Wächter & Binder 2019, *A Fast and Robust Method for Avoiding
+//! Self-Intersection*, Ray Tracing Gems ch. 6), and every query can skip one triangle (the one
+//! the ray leaves), as Cycles does.
+//!
+//! Cost: building is O(n log n) (see BENCHMARKS.md); a query is O(log n) node visits. The scene
+//! is `Sync`: trace from any number of threads.
+
+mod bvh;
+mod kernel;
+#[cfg(test)]
+mod tests;
+
+use crate::mesh::Mesh;
+use bvh::{Prepared, WideBvh};
+use glam::Vec3;
+use kernel::{Best, Portable, RayPre};
+use obvhs::triangle::Triangle;
+
+/// A closest-hit result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Global triangle id (see [`Scene::locate`]).
+    pub triangle: u32,
+    /// Weights of the triangle's three corners at the hit point (they sum to 1).
+    pub barycentrics: [f32; 3],
+    /// Distance from the ray origin to the hit, in world units.
+    pub t: f32,
+}
+
+/// One BVH over the triangles of one or more meshes.
+pub struct Scene {
+    /// `None` when no triangle can be hit (every ray misses).
+    bvh: Option<WideBvh>,
+    /// First global triangle id of each mesh, plus the total at the end.
+    offsets: Vec<u32>,
+    /// Bounding-box diagonal of all triangles, world units.
+    diagonal: f32,
+    /// Whether the AVX2 kernel runs ([`wide_kernel_available`]).
+    wide: bool,
+}
+
+impl Scene {
+    /// Builds one BVH over the triangles of `meshes` (in world space). Degenerate triangles are
+    /// kept in the numbering (they never report a hit), so triangle ids stay those of the meshes.
+    pub fn new(meshes: &[&Mesh]) -> Scene {
+        let mut bounds = crate::mesh::Aabb::EMPTY;
+        let mut offsets = Vec::with_capacity(meshes.len() + 1);
+        let mut total = 0u32;
+        for m in meshes {
+            offsets.push(total);
+            total += m.indices.len() as u32;
+            for tri in &m.indices {
+                for &i in tri {
+                    bounds.grow(m.positions[i as usize]);
+                }
+            }
+        }
+        offsets.push(total);
+        let diagonal = bounds.diagonal();
+        // The triangles that can be hit, with their global ids.
+        let mut tris = Vec::with_capacity(total as usize);
+        let mut ids = Vec::with_capacity(total as usize);
+        for (k, m) in meshes.iter().enumerate() {
+            for (i, t) in m.indices.iter().enumerate() {
+                let p = |j: usize| m.positions[t[j] as usize];
+                if Prepared::new(p(0), p(1), p(2)).is_some() {
+                    tris.push(Triangle { v0: p(0).into(), v1: p(1).into(), v2: p(2).into() });
+                    ids.push(offsets[k] + i as u32);
+                }
+            }
+        }
+        Scene { bvh: WideBvh::build(&tris, &ids), offsets, diagonal, wide: wide_kernel_available() }
+    }
+
+    /// Total number of triangles over all meshes.
+    pub fn triangle_count(&self) -> u32 {
+        *self.offsets.last().unwrap_or(&0)
+    }
+
+    /// Bounding-box diagonal of all triangles, world units.
+    pub fn diagonal(&self) -> f32 {
+        self.diagonal
+    }
+
+    /// The global id of triangle `local` of mesh `mesh` (in the order given to [`Scene::new`]).
+    pub fn global_id(&self, mesh: usize, local: u32) -> u32 {
+        self.offsets[mesh] + local
+    }
+
+    /// Which mesh a global triangle id belongs to, and its index within that mesh.
+    pub fn locate(&self, triangle: u32) -> (usize, u32) {
+        let mesh = self.offsets.partition_point(|&o| o <= triangle).saturating_sub(1);
+        (mesh, triangle - self.offsets[mesh])
+    }
+
+    /// `p` moved off its surface along the unit geometric normal `ng` by a scale-aware distance
+    /// (see the module doc), so rays leaving the surface do not hit it again by rounding.
+    #[inline]
+    pub fn offset_origin(&self, p: Vec3, ng: Vec3) -> Vec3 {
+        p + ng * self.offset_distance(p)
+    }
+
+    /// The distance [`Scene::offset_origin`] moves `p`.
+    #[inline]
+    pub fn offset_distance(&self, p: Vec3) -> f32 {
+        1e-7 * self.diagonal + p.abs().max_element() * (32.0 * f32::EPSILON)
+    }
+
+    /// Whether a ray from `origin` along unit `dir` hits any triangle at a distance below
+    /// `max_distance` (use `f32::INFINITY` for unlimited), ignoring triangle `skip` (pass
+    /// `u32::MAX` to skip none). Front and back faces both count.
+    #[inline]
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, max_distance: f32, skip: u32) -> bool {
+        let Some(bvh) = &self.bvh else { return false };
+        let Some(ray) = RayPre::new(origin, dir) else { return false };
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
+            return unsafe { occluded_avx2(bvh, ray, max_distance, skip) };
+        }
+        kernel::with_stack(bvh.stack_capacity, |s| {
+            kernel::occluded(bvh, &Portable(ray), max_distance, skip, s)
+        })
+    }
+
+    /// The nearest triangle hit by a ray from `origin` along unit `dir` within `max_distance`,
+    /// ignoring triangle `skip` (`u32::MAX` for none). Front and back faces both count.
+    #[inline]
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3, max_distance: f32, skip: u32) -> Option<Hit> {
+        self.closest_hit_where(origin, dir, max_distance, |id| id != skip)
+    }
+}
+
+/// [`kernel::occluded`] on the AVX2 lanes.
+///
+/// # Safety
+/// The CPU must support AVX2, FMA, BMI1/2, LZCNT and POPCNT.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn occluded_avx2(bvh: &WideBvh, ray: RayPre, tmax: f32, skip: u32) -> bool {
+    // SAFETY: the caller guarantees AVX2.
+    let k = unsafe { kernel::Avx2::new(ray) };
+    kernel::with_stack(bvh.stack_capacity, |s| kernel::occluded(bvh, &k, tmax, skip, s))
+}
+
+/// [`kernel::closest`] on the AVX2 lanes.
+///
+/// # Safety
+/// As [`occluded_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn closest_avx2(bvh: &WideBvh, ray: RayPre, tmax: f32, accept: &mut impl FnMut(u32) -> bool) -> Best {
+    // SAFETY: the caller guarantees AVX2.
+    let k = unsafe { kernel::Avx2::new(ray) };
+    kernel::with_stack(bvh.stack_capacity, |s| kernel::closest(bvh, &k, tmax, accept, s))
+}
+
+impl Scene {
+    /// Any-hit for a batch of `(origin, unit direction, max distance)` rays, skipping triangle
+    /// `skip`. For benchmarks and cross-checks; the same kernel as [`Scene::occluded`].
+    pub fn occluded_batch(&self, rays: &[(Vec3, Vec3, f32)], skip: u32) -> Vec<bool> {
+        rays.iter().map(|&(o, d, t)| self.occluded(o, d, t, skip)).collect()
+    }
+
+    /// Closest hit for a batch of `(origin, unit direction, max distance)` rays, skipping
+    /// triangle `skip`. For benchmarks and cross-checks; the same kernel as
+    /// [`Scene::closest_hit`].
+    pub fn closest_hit_batch(&self, rays: &[(Vec3, Vec3, f32)], skip: u32) -> Vec<Option<Hit>> {
+        rays.iter().map(|&(o, d, t)| self.closest_hit(o, d, t, skip)).collect()
+    }
+
+    /// Like [`Scene::closest_hit`], but only triangles for which `accept(triangle id)` is true
+    /// count: the ray passes through the others (the predicate is evaluated only for triangles
+    /// the ray actually intersects). Used e.g. to ignore back faces.
+    #[inline]
+    pub fn closest_hit_where(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        max_distance: f32,
+        mut accept: impl FnMut(u32) -> bool,
+    ) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = RayPre::new(origin, dir)?;
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
+            let best = unsafe { closest_avx2(bvh, ray, max_distance, &mut accept) };
+            return hit_record(bvh, best, origin, dir);
+        }
+        let best = kernel::with_stack(bvh.stack_capacity, |s| {
+            kernel::closest(bvh, &Portable(ray), max_distance, &mut accept, s)
+        });
+        hit_record(bvh, best, origin, dir)
+    }
+
+    /// The portable kernel whatever the CPU (for tests comparing the kernels).
+    #[cfg(test)]
+    fn with_portable_kernel(mut self) -> Scene {
+        self.wide = false;
+        self
+    }
+}
+
+/// Whether the x86-64-v3 ray kernel (AVX2 intrinsics; the CPU must also have FMA, BMI1/2,
+/// LZCNT and POPCNT, as x86-64-v3 defines) can run on this CPU, and is not disabled by the
+/// environment variable `KILN_PORTABLE_KERNEL` (for benchmarks). Checked once.
+///
+/// Both kernels compute the same floats (the same IEEE operations in the same order; Rust never
+/// contracts `a * b + c` into an FMA by itself), so outputs do not depend on the CPU. Callers
+/// such as the AO baker also compile their own per-ray loops for x86-64-v3 behind this check.
+#[cfg(target_arch = "x86_64")]
+pub fn wide_kernel_available() -> bool {
+    use std::sync::OnceLock;
+    static AVAILABLE: OnceLock<bool> = OnceLock::new();
+    *AVAILABLE.get_or_init(|| {
+        std::env::var_os("KILN_PORTABLE_KERNEL").is_none()
+            && is_x86_feature_detected!("avx")
+            && is_x86_feature_detected!("avx2")
+            && is_x86_feature_detected!("fma")
+            && is_x86_feature_detected!("bmi1")
+            && is_x86_feature_detected!("bmi2")
+            && is_x86_feature_detected!("lzcnt")
+            && is_x86_feature_detected!("popcnt")
+    })
+}
+
+/// On other architectures there is one kernel.
+#[cfg(not(target_arch = "x86_64"))]
+pub fn wide_kernel_available() -> bool {
+    false
+}
+
+/// The [`Hit`] of a closest-hit query's result (barycentrics from the hit lane's `U`, `V`).
+fn hit_record(bvh: &WideBvh, best: Best, origin: Vec3, dir: Vec3) -> Option<Hit> {
+    if !best.found {
+        return None;
+    }
+    let tri = kernel::lane(&bvh.packets[best.packet as usize], best.lane as usize);
+    let (_, abs, u, v) = kernel::triangle_test(&tri, origin, dir)?;
+    let (u, v) = ((u / abs).clamp(0.0, 1.0), (v / abs).clamp(0.0, 1.0));
+    Some(Hit { triangle: best.id, barycentrics: [(1.0 - u - v).max(0.0), u, v], t: best.t })
+}
