@@ -52,34 +52,41 @@ pub fn dilate(image: &mut Image, covered: &mut [bool], radius: u32) {
 pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32) -> Vec<u32> {
     let mut seeds: Vec<u32> =
         covered.iter().enumerate().map(|(i, &c)| if c { i as u32 } else { NONE }).collect();
-    let neighbours = |i: usize| {
-        let (x, y) = ((i % width) as i64, (i / width) as i64);
-        (-1i64..=1).flat_map(move |dy| (-1i64..=1).map(move |dx| (x + dx, y + dy))).filter_map(
-            move |(nx, ny)| {
-                let inside = nx >= 0 && ny >= 0 && nx < width as i64 && ny < height as i64;
-                (inside && (nx, ny) != (x, y)).then(|| ny as usize * width + nx as usize)
-            },
-        )
-    };
-    // Pass 0's frontier: chart texels with an empty neighbour.
-    let mut frontier: Vec<usize> = if radius == 0 {
-        Vec::new()
-    } else {
-        (0..seeds.len())
-            .into_par_iter()
-            .filter(|&i| seeds[i] != NONE && neighbours(i).any(|j| seeds[j] == NONE))
-            .collect()
-    };
+    if radius == 0 || width == 0 || height == 0 {
+        return seeds;
+    }
+    // Pass 0's frontier: chart texels with an empty neighbour, found row by row (rows in
+    // parallel, each in index order, so the list comes out sorted).
+    let mut frontier: Vec<usize> = (0..height)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            let row = |r: usize| &covered[r * width..(r + 1) * width];
+            let above = (y > 0).then(|| row(y - 1));
+            let below = (y + 1 < height).then(|| row(y + 1));
+            let here = row(y);
+            (0..width)
+                .filter(move |&x| {
+                    if !here[x] {
+                        return false;
+                    }
+                    let (x0, x1) = (x.saturating_sub(1), (x + 1).min(width - 1));
+                    let empty_in = |r: &[bool]| r[x0..=x1].iter().any(|&c| !c);
+                    // Texels beyond the image border are not neighbours.
+                    empty_in(here) || above.is_some_and(empty_in) || below.is_some_and(empty_in)
+                })
+                .map(move |x| y * width + x)
+        })
+        .collect();
     let mut queued = vec![false; seeds.len()];
     for _ in 0..radius {
         let mut candidates: Vec<usize> = Vec::new();
         for &f in &frontier {
-            for j in neighbours(f) {
+            for_each_neighbour(f, width, height, |j| {
                 if seeds[j] == NONE && !queued[j] {
                     queued[j] = true;
                     candidates.push(j);
                 }
-            }
+            });
         }
         if candidates.is_empty() {
             break;
@@ -90,17 +97,17 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
             .map(|&i| {
                 let (x, y) = ((i % width) as i64, (i / width) as i64);
                 let mut best = (u64::MAX, NONE);
-                for j in neighbours(i) {
+                for_each_neighbour(i, width, height, |j| {
                     let s = seeds[j];
                     if s == NONE {
-                        continue;
+                        return;
                     }
                     let (sx, sy) = ((s as usize % width) as i64, (s as usize / width) as i64);
                     let d2 = ((sx - x).pow(2) + (sy - y).pow(2)) as u64;
                     if (d2, s) < best {
                         best = (d2, s);
                     }
-                }
+                });
                 best.1
             })
             .collect();
@@ -111,6 +118,21 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
         frontier = candidates;
     }
     seeds
+}
+
+/// Calls `f` with the index of each of the (up to 8) neighbours of texel `i` inside the image.
+#[inline(always)]
+fn for_each_neighbour(i: usize, width: usize, height: usize, mut f: impl FnMut(usize)) {
+    let (x, y) = (i % width, i / width);
+    let (x0, x1) = (x.saturating_sub(1), (x + 1).min(width - 1));
+    let (y0, y1) = (y.saturating_sub(1), (y + 1).min(height - 1));
+    for ny in y0..=y1 {
+        for nx in x0..=x1 {
+            if (nx, ny) != (x, y) {
+                f(ny * width + nx);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
