@@ -7,6 +7,7 @@
 //!
 //! ```sh
 //! cargo run --release -p kiln-bake --example normal_bench -- [--runs 3] [--with-512] [--svg out.svg]
+//!     [--only <pair>] [--res <size>] [--spp <n>] [--time-only]
 //! ```
 //! Prints a Markdown table (the BENCHMARKS.md section) and optionally writes an SVG chart of time
 //! against mean angular error.
@@ -195,6 +196,8 @@ fn main() {
         .unwrap_or(3);
     let svg = args.iter().position(|a| a == "--svg").and_then(|i| args.get(i + 1)).map(PathBuf::from);
     let with_512 = args.iter().any(|a| a == "--with-512");
+    // Bakes only, without the verifier's closest-point tree and checks (for profilers).
+    let time_only = args.iter().any(|a| a == "--time-only");
     let only = args.iter().position(|a| a == "--only").and_then(|i| args.get(i + 1)).cloned();
     let only_res: Option<u32> =
         args.iter().position(|a| a == "--res").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok());
@@ -214,7 +217,7 @@ fn main() {
     for pair in PAIRS.iter().filter(|p| only.as_deref().is_none_or(|o| o == p.case)) {
         let low = read_mesh(&refdir.join(format!("pairs/{}.glb", pair.low))).expect("low mesh");
         let high = read_mesh(&refdir.join(format!("pairs/{}.glb", pair.high))).expect("high mesh");
-        let reference = HighReference::new(&high);
+        let reference = (!time_only).then(|| HighReference::new(&high));
         let front = pair.extrusion;
         let back = pair.max_ray_distance - pair.extrusion;
         for &res in resolutions.iter().filter(|&&r| only_res.is_none_or(|o| o == r)) {
@@ -226,8 +229,10 @@ fn main() {
                 ray_normals: pair.ray_normals,
                 ..Default::default()
             };
-            let blender_error = blender_map(&refdir, pair.case, res).map(|m| {
-                verify_normal_map(&low, &reference, &m, None, &vopts).expect("verify").error.mean_deg
+            let blender_error = reference.as_ref().and_then(|reference| {
+                blender_map(&refdir, pair.case, res).map(|m| {
+                    verify_normal_map(&low, reference, &m, None, &vopts).expect("verify").error.mean_deg
+                })
             });
             for spp in [1u32, 4, 9].into_iter().filter(|&s| only_spp.is_none_or(|o| o == s)) {
                 let opts = NormalBakeOptions {
@@ -252,7 +257,12 @@ fn main() {
                 }
                 let baked = last.expect("at least one run");
                 let map = quantize16(&baked.normal);
-                let v = verify_normal_map(&low, &reference, &map, None, &vopts).expect("verify");
+                let error = match &reference {
+                    Some(reference) => {
+                        verify_normal_map(&low, reference, &map, None, &vopts).expect("verify").error.mean_deg
+                    }
+                    None => f64::NAN,
+                };
                 let row = Row {
                     case: pair.case,
                     res,
@@ -260,7 +270,7 @@ fn main() {
                     seconds: median(&mut times),
                     cpu_seconds: median(&mut cpu),
                     blender: if spp == 1 { blender_seconds(&timing, pair.case, res) } else { None },
-                    error: v.error.mean_deg,
+                    error,
                     blender_error: if spp == 1 { blender_error } else { None },
                     miss_percent: baked.stats.miss_percent,
                 };
