@@ -30,8 +30,8 @@ from embreex.mesh_construction import TriangleMesh
 KILN = Path(__file__).resolve().parent.parent / "target/release/examples/ray_bench"
 
 
-def kiln_run(folder: Path, case: str, query: str) -> dict:
-    out = subprocess.run([str(KILN), "time", str(folder), case, query], check=True, capture_output=True, text=True)
+def kiln_run(kiln: Path, folder: Path, case: str, query: str) -> dict:
+    out = subprocess.run([str(kiln), "time", str(folder), case, query], check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -68,6 +68,7 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--closest", action="store_true", help="also time closest-hit queries")
     ap.add_argument("--cases", help="comma-separated ray sets (default: every *.rays in the folder)")
+    ap.add_argument("--kiln", type=Path, default=KILN, help="the ray_bench binary")
     args = ap.parse_args()
     cases = sorted(p.stem for p in args.folder.glob("*.rays"))
     if args.cases:
@@ -87,11 +88,11 @@ def main() -> None:
             e_answer = None
             for rep in range(args.reps):
                 if rep % 2 == 0:
-                    k = kiln_run(args.folder, case, query)
+                    k = kiln_run(args.kiln, args.folder, case, query)
                     e, e_answer = embree_run(scene, rays, query)
                 else:
                     e, e_answer = embree_run(scene, rays, query)
-                    k = kiln_run(args.folder, case, query)
+                    k = kiln_run(args.kiln, args.folder, case, query)
                 kiln.append(k["mrays"])
                 embree.append(e)
                 ratios.append(k["mrays"] / e)
