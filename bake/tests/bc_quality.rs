@@ -51,9 +51,11 @@ fn normal_quality_meets_psnr_floors_on_fixtures() {
         ("coffee.png", TextureFormat::Bc1, &[0, 1, 2], 35.2),
         ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.7),
         ("logo.png", TextureFormat::Bc3, &[3], 60.0),
-        ("brick.png", TextureFormat::Bc4, &[0], 45.8), // 45.92: normal gave ~0.15 dB for 2.6x speed
-        ("gravel.png", TextureFormat::Bc4, &[0], 39.7),
-        ("chelsea.png", TextureFormat::Bc5, &[0, 1], 46.5),
+        // BC4/BC5 normal is min/max + one refit (bc4_rows, ~100x the speed of the earlier search):
+        // brick 45.83 (was 45.92 with ~0.15 dB given for 2.6x speed before that), gravel 39.47.
+        ("brick.png", TextureFormat::Bc4, &[0], 45.7),
+        ("gravel.png", TextureFormat::Bc4, &[0], 39.35),
+        ("chelsea.png", TextureFormat::Bc5, &[0, 1], 46.1), // 46.23 (bc4_rows), was 46.6
         ("ihc.png", TextureFormat::Bc7, &[0, 1, 2], 44.6),
         ("horse.png", TextureFormat::Bc7, &[0, 1, 2], 58.8), // 59.18; 55.10 before the partition ranking fix
     ];
@@ -179,13 +181,14 @@ fn output_is_identical_on_one_and_two_threads() {
     for format in
         [TextureFormat::Bc1, TextureFormat::Bc3, TextureFormat::Bc4, TextureFormat::Bc5, TextureFormat::Bc7]
     {
-        let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| {
-                bc::encode(format, &rgba, w, h, EncodeOptions { quality: Quality::Best, alpha_cutoff: None })
-                    .unwrap()
-            })
-        };
-        assert_eq!(run(1), run(2), "{format}");
+        for quality in [Quality::Fast, Quality::Normal, Quality::Best] {
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                pool.install(|| {
+                    bc::encode(format, &rgba, w, h, EncodeOptions { quality, alpha_cutoff: None }).unwrap()
+                })
+            };
+            assert_eq!(run(1), run(2), "{format} {quality:?}");
+        }
     }
 }

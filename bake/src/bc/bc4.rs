@@ -16,7 +16,28 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
     std::array::from_fn(|i| [v[i], 0, 0, 255])
 }
 
+use super::bc4_rows::{encode_values, Fit};
 use super::Quality;
+use crate::texture::TextureFormat;
+
+/// The [`super::bc4_rows`] encoder of a quality level: `fast` and `normal` (`best` has the
+/// searches below).
+fn fit_of(quality: Quality) -> Option<Fit> {
+    match quality {
+        Quality::Fast => Some(Fit::MinMax),
+        Quality::Normal => Some(Fit::Refit),
+        Quality::Best => None,
+    }
+}
+
+/// The row encoder of `bc::encode` for BC4 and BC5 (whose channels are BC4 blocks) at `fast`
+/// and `normal`: the same bytes as [`encode_channel`] block by block.
+pub(crate) fn row_fit(format: TextureFormat, quality: Quality) -> Option<Fit> {
+    match format {
+        TextureFormat::Bc4 | TextureFormat::Bc5 => fit_of(quality),
+        _ => None,
+    }
+}
 
 /// Squared error of the values against the 8-entry mode (`a0 > a1`) spanning `lo..=hi`,
 /// with the indices (`0..8` as positions from `lo`) written to `pos`.
@@ -140,6 +161,9 @@ fn indices8(pos: &[u8; 16]) -> [u8; 16] {
 /// at the extremes; normal: that range and one value outside it) when the block has values
 /// near 0 or 255. A constant block is exact.
 pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
+    if let Some(fit) = fit_of(quality) {
+        return encode_values(v, fit);
+    }
     let (min, max) = v.iter().fold((255u8, 0u8), |(a, b), &x| (a.min(x), b.max(x)));
     if min == max {
         return pack(min, min, &[0; 16]);
@@ -320,7 +344,10 @@ mod tests {
 
     #[test]
     fn best_is_no_worse_than_normal_and_fast() {
+        // Per block, `best` is at least as good as both; `normal`'s refit can lose to `fast`'s
+        // min/max on a block, but not on the whole.
         let mut seed = 12345u32;
+        let (mut total_f, mut total_n) = (0.0, 0.0);
         for _ in 0..200 {
             let v: [u8; 16] = std::array::from_fn(|_| {
                 seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
@@ -329,7 +356,10 @@ mod tests {
             let f = exact_error(&v, &encode_channel(&v, Quality::Fast));
             let n = exact_error(&v, &encode_channel(&v, Quality::Normal));
             let b = exact_error(&v, &encode_channel(&v, Quality::Best));
-            assert!(b <= n + 1e-3 && n <= f + 1e-3, "{f} {n} {b}");
+            assert!(b <= n + 1e-3 && b <= f + 1e-3, "{f} {n} {b}");
+            total_f += f;
+            total_n += n;
         }
+        assert!(total_n < total_f, "{total_n} {total_f}");
     }
 }

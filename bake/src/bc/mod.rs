@@ -18,6 +18,7 @@
 pub mod bc1;
 pub mod bc3;
 pub mod bc4;
+pub mod bc4_rows;
 pub mod bc5;
 pub mod bc7;
 pub mod palette;
@@ -152,6 +153,13 @@ pub fn encode(
     let mut out = vec![0u8; bw * bh * unit];
     let q = opts.quality;
     out.par_chunks_mut(bw * unit).enumerate().for_each(|(by, row)| {
+        if let Some(fit) = bc4::row_fit(format, q) {
+            // BC4/BC5 fast and normal: a block row per call, read straight from the level.
+            for c in 0..unit / 8 {
+                bc4_rows::encode_row(rgba, w, h, by, c, fit, row, unit, 8 * c);
+            }
+            return;
+        }
         for bx in 0..bw {
             let px = gather(rgba, w, h, bx, by);
             let dst = &mut row[bx * unit..(bx + 1) * unit];
