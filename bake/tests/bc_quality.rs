@@ -49,7 +49,8 @@ fn normal_quality_meets_psnr_floors_on_fixtures() {
     let cases: &[(&str, TextureFormat, &[usize], f64)] = &[
         ("astronaut.png", TextureFormat::Bc1, &[0, 1, 2], 35.0),
         ("coffee.png", TextureFormat::Bc1, &[0, 1, 2], 35.2),
-        ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.7),
+        // 41.42 since BC1/BC3 `normal` is the 8-lane kernel (the floor was 41.7 for the scalar one).
+        ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.3),
         ("logo.png", TextureFormat::Bc3, &[3], 60.0),
         // BC4/BC5 normal is min/max + one refit (bc4_rows, ~100x the speed of the earlier search):
         // brick 45.83 (was 45.92 with ~0.15 dB given for 2.6x speed before that), gravel 39.47.

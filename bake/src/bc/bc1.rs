@@ -34,6 +34,33 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality, alpha_cutoff: Option<u
     encode_color(px, ColorMode { four_only: false, alpha_cutoff }, quality)
 }
 
+/// Encodes block row `by` of an RGBA8 level (`width × height`) into `out` (8 bytes per
+/// block). `fast` and `normal` code the opaque, non-constant blocks eight at a time
+/// ([`super::color8`]), the others per block as [`encode_block`] does; `best` is per block.
+pub fn encode_row(
+    rgba: &[u8],
+    width: usize,
+    height: usize,
+    by: usize,
+    quality: Quality,
+    alpha_cutoff: Option<u8>,
+    out: &mut [u8],
+) {
+    let mode = ColorMode { four_only: false, alpha_cutoff };
+    if quality == Quality::Best {
+        for (bx, dst) in out.chunks_exact_mut(8).enumerate() {
+            dst.copy_from_slice(&encode_block(
+                &super::gather(rgba, width, height, bx, by),
+                quality,
+                alpha_cutoff,
+            ));
+        }
+        return;
+    }
+    let wide = super::color8::wide_kernel_available();
+    super::color8::encode_row(rgba, width, height, by, mode, quality, wide, out, 8, 0);
+}
+
 /// Per 8-bit value, the best 5- or 6-bit endpoint pair for one channel of a constant block:
 /// `[index-2 weight pair (a, b) of the 4-colour mode, midpoint pair of the 3-colour mode]`,
 /// each with its squared error in the exact float decode.
@@ -423,8 +450,10 @@ fn cluster_fit(x: &[[f32; 3]; 16], mask: u16, axis: [f32; 3], four: bool) -> Opt
 
 /// Encodes a colour block (BC1, or the colour half of BC3 with `four_only`).
 ///
-/// Fast: endpoints at the extremes of the principal axis, one least-squares refit. Normal:
-/// three refits and a short ±1 endpoint search. Best: cluster fit in the 4-colour and (BC1)
+/// Opaque blocks at `fast` and `normal`: the algorithm of [`super::color8`] (principal axis,
+/// then one or two error-checked least-squares refits). Blocks with transparent texels
+/// (3-colour mode) at `fast`: endpoints at the extremes of the principal axis, one
+/// least-squares refit; at `normal`: three refits and a short ±1 endpoint search. Best: cluster fit in the 4-colour and (BC1)
 /// 3-colour modes on the principal axis and again on the axis of the first result, each
 /// followed by refits and a ±1 search on all six 5:6:5 fields until no step helps. Errors are
 /// squared RGB differences in the exact float decode, in the space the texels are given in.
@@ -447,6 +476,11 @@ pub fn encode_color(px: &[[u8; 4]; 16], mode: ColorMode, quality: Quality) -> [u
         let (c0, c1, i) = single_color(c, !need3, allow3);
         let idx: [u8; 16] = std::array::from_fn(|t| if mask & (1 << t) != 0 { i } else { 3 });
         return pack(c0, c1, &idx);
+    }
+    if !need3 && quality != Quality::Best {
+        // Opaque 4-colour blocks: the lane kernel's algorithm (its scalar build; `encode`
+        // runs it eight blocks per call, with the same bytes).
+        return super::color8::encode_block_reference(px, quality);
     }
 
     let (axis, mean) = principal_axis(&x, mask);

@@ -32,3 +32,58 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     out[8..].copy_from_slice(&color);
     out
 }
+
+/// Encodes block row `by` of an RGBA8 level (`width × height`) into `out` (16 bytes per
+/// block), the same bytes as [`encode_block`] block by block: for `fast` and `normal`, alpha
+/// by the BC4 row encoder ([`super::bc4_rows`], which [`encode_channel`] matches) and colour
+/// eight blocks at a time ([`super::color8`]); `best` per block.
+pub fn encode_row(rgba: &[u8], width: usize, height: usize, by: usize, quality: Quality, out: &mut [u8]) {
+    use super::bc4_rows::Fit;
+    let fit = match quality {
+        Quality::Fast => Fit::MinMax,
+        Quality::Normal => Fit::Refit,
+        Quality::Best => {
+            for (bx, dst) in out.chunks_exact_mut(16).enumerate() {
+                dst.copy_from_slice(&encode_block(&super::gather(rgba, width, height, bx, by), quality));
+            }
+            return;
+        }
+    };
+    super::bc4_rows::encode_row(rgba, width, height, by, 3, fit, out, 16, 0);
+    let mode = ColorMode { four_only: true, alpha_cutoff: None };
+    let wide = super::color8::wide_kernel_available();
+    super::color8::encode_row(rgba, width, height, by, mode, quality, wide, out, 16, 8);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn row_encoding_gives_the_bytes_of_block_encoding() {
+        // 23 × 9 (partial blocks right and bottom), noisy colour, alpha ramps and flat areas.
+        let (w, h) = (23usize, 9usize);
+        let mut s = 5u32;
+        let rgba: Vec<u8> = (0..w * h * 4)
+            .map(|i| {
+                s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                let t = i / 4;
+                match (i % 4, t % w < 6) {
+                    (_, true) => 90,
+                    (3, _) => (t * 11) as u8,
+                    _ => (s >> 24) as u8,
+                }
+            })
+            .collect();
+        for q in [Quality::Fast, Quality::Normal, Quality::Best] {
+            for by in 0..h.div_ceil(4) {
+                let mut row = vec![0u8; w.div_ceil(4) * 16];
+                encode_row(&rgba, w, h, by, q, &mut row);
+                for (bx, got) in row.chunks_exact(16).enumerate() {
+                    let want = encode_block(&super::super::gather(&rgba, w, h, bx, by), q);
+                    assert_eq!(got, want, "{q:?} block {bx},{by}");
+                }
+            }
+        }
+    }
+}

@@ -21,6 +21,7 @@ pub mod bc4;
 pub mod bc4_rows;
 pub mod bc5;
 pub mod bc7;
+pub mod color8;
 pub mod palette;
 
 use crate::error::{Error, Result};
@@ -159,6 +160,11 @@ pub fn encode(
                 bc4_rows::encode_row(rgba, w, h, by, c, fit, row, unit, 8 * c);
             }
             return;
+        }
+        match format {
+            TextureFormat::Bc1 => return bc1::encode_row(rgba, w, h, by, q, opts.alpha_cutoff, row),
+            TextureFormat::Bc3 => return bc3::encode_row(rgba, w, h, by, q, row),
+            _ => {}
         }
         for bx in 0..bw {
             let px = gather(rgba, w, h, bx, by);

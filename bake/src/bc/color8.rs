@@ -1,0 +1,833 @@
+//! BC1/BC3 colour blocks eight at a time, for the `fast` and `normal` qualities.
+//!
+//! The blocks of a row are encoded in groups of [`LANES`], structure of arrays: lane `l` of
+//! every vector holds block `bx0 + l`, so each step below is one vector operation for eight
+//! blocks. Per block (ISPC's BC1 kernel and van Waveren's "Real-Time DXT Compression" follow
+//! the same outline):
+//!
+//! 1. mean and covariance of the 16 texels, principal axis by power iteration;
+//! 2. start endpoints: the extreme projections on the axis, rounded to 5:6:5;
+//! 3. indices by projecting each texel on the segment between the two *expanded* endpoints
+//!    (the four colours of the 4-colour palette lie on that segment, evenly spaced, so the
+//!    nearest of them is the rounded position), and the candidate's squared error from the
+//!    same sums, in closed form;
+//! 4. `refines` times: least-squares endpoints for those indices, rounded to 5:6:5, indexed
+//!    again; the new endpoints are kept only where their error is lower.
+//!
+//! Only opaque 4-colour blocks are coded here. Constant blocks (exact single-colour tables)
+//! and BC1 blocks with texels under the alpha cutoff (3-colour mode) go to the scalar
+//! [`super::bc1::encode_color`], chosen per block.
+//!
+//! The kernel is generic over its lane type: [`F8`] (eight `f32`, element-wise, which LLVM
+//! turns into AVX2 or SSE2 instructions) and plain `f32` (one block: the scalar reference of
+//! the tests). Every step is an IEEE-exact element-wise operation (add, mul, div, sqrt,
+//! compare, select; Rust never fuses `a * b + c`), so every build and
+//! lane type gives the same bits. The AVX2 build is chosen at run time
+//! ([`wide_kernel_available`]).
+
+use super::bc1::{encode_color, ColorMode};
+use super::Quality;
+
+/// Blocks per kernel call.
+pub const LANES: usize = 8;
+
+/// Whether the AVX2 build of the kernel runs here (not when the environment variable
+/// `KILN_PORTABLE_KERNEL` is set, for comparisons). Both builds give identical bytes.
+pub fn wide_kernel_available() -> bool {
+    crate::mip::resample::wide_kernel_available()
+}
+
+/// The arithmetic the kernel needs from a lane type.
+trait Lane:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+{
+    type Mask: Copy;
+    fn splat(v: f32) -> Self;
+    /// `self < o` per lane.
+    fn lt(self, o: Self) -> Self::Mask;
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// `m ? a : b` per lane.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// The smaller value; `o` if either is NaN (as SIMD `min` instructions do).
+    fn min(self, o: Self) -> Self;
+    /// The larger value; `o` if either is NaN.
+    fn max(self, o: Self) -> Self;
+    fn abs(self) -> Self;
+    fn sqrt(self) -> Self;
+    /// [`floor_clamped`] per lane.
+    fn floor_clamped(self) -> Self;
+}
+
+/// `floor(v)` of a value that a NaN-safe clamp has put in `0.0..=256.0` (all callers: a
+/// `max(0)`, which maps NaN to 0, then a `min`). Not `as i32`: Rust's `as` saturates, which
+/// LLVM does not vectorize (one call per lane); the unchecked conversion is one instruction.
+#[inline(always)]
+fn floor_clamped(v: f32) -> f32 {
+    debug_assert!((0.0..=256.0).contains(&v));
+    // SAFETY: `v` is finite and in 0..=256 (see above), so it fits an i32.
+    unsafe { v.to_int_unchecked::<i32>() as f32 }
+}
+
+impl Lane for f32 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a & b
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if self < o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        if self > o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f32::sqrt(self)
+    }
+    #[inline(always)]
+    fn floor_clamped(self) -> Self {
+        floor_clamped(self)
+    }
+}
+
+/// Eight `f32` lanes, one block each.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(align(32))]
+pub struct F8(pub [f32; LANES]);
+
+macro_rules! f8_binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl std::ops::$tr for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $f(self, o: F8) -> F8 {
+                let mut r = [0f32; LANES];
+                for l in 0..LANES {
+                    r[l] = self.0[l] $op o.0[l];
+                }
+                F8(r)
+            }
+        }
+    };
+}
+f8_binop!(Add, add, +);
+f8_binop!(Sub, sub, -);
+f8_binop!(Mul, mul, *);
+f8_binop!(Div, div, /);
+
+impl F8 {
+    #[inline(always)]
+    fn map(self, f: impl Fn(f32) -> f32) -> F8 {
+        let mut r = [0f32; LANES];
+        for l in 0..LANES {
+            r[l] = f(self.0[l]);
+        }
+        F8(r)
+    }
+}
+
+impl Lane for F8 {
+    /// All ones or zero per lane (an `i32` mask, as SIMD compares give).
+    type Mask = [i32; LANES];
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        F8([v; LANES])
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> Self::Mask {
+        let mut m = [0i32; LANES];
+        for l in 0..LANES {
+            m[l] = -((self.0[l] < o.0[l]) as i32);
+        }
+        m
+    }
+    #[inline(always)]
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask {
+        let mut m = [0i32; LANES];
+        for l in 0..LANES {
+            m[l] = a[l] & b[l];
+        }
+        m
+    }
+    #[inline(always)]
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self {
+        let mut r = [0f32; LANES];
+        for l in 0..LANES {
+            let bits = (a.0[l].to_bits() & m[l] as u32) | (b.0[l].to_bits() & !m[l] as u32);
+            r[l] = f32::from_bits(bits);
+        }
+        F8(r)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        let mut r = [0f32; LANES];
+        for l in 0..LANES {
+            r[l] = Lane::min(self.0[l], o.0[l]);
+        }
+        F8(r)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        let mut r = [0f32; LANES];
+        for l in 0..LANES {
+            r[l] = Lane::max(self.0[l], o.0[l]);
+        }
+        F8(r)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.map(f32::abs)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f32::sqrt)
+    }
+    #[inline(always)]
+    fn floor_clamped(self) -> Self {
+        self.map(floor_clamped)
+    }
+}
+
+/// `[f(0), f(1), f(2)]`, inlined (`array::map` and `from_fn` are not always, and outside
+/// the AVX2 function their code is not AVX2).
+#[inline(always)]
+fn v3<L>(f: impl Fn(usize) -> L) -> [L; 3] {
+    [f(0), f(1), f(2)]
+}
+
+/// Power-iteration steps for the principal axis (ISPC's kernel takes 4 too).
+const POWER_ITERATIONS: usize = 4;
+
+/// 5:6:5 field scales: 8-bit value → field, and field → expanded [0, 255] value.
+const TO_FIELD: [f32; 3] = [31.0 / 255.0, 63.0 / 255.0, 31.0 / 255.0];
+const TO_VALUE: [f32; 3] = [255.0 / 31.0, 255.0 / 63.0, 255.0 / 31.0];
+/// Field weights of the 5:6:5 word.
+const WORD: [f32; 3] = [2048.0, 32.0, 1.0];
+
+/// A candidate: endpoints (c0 with the larger word), indices and error, per lane.
+#[derive(Clone, Copy)]
+struct Cand<L: Lane> {
+    /// 5:6:5 words of c0 and c1 (as floats, exact), `c0 >= c1`.
+    w0: L,
+    w1: L,
+    /// Position of each texel on c0 → c1, `0..=3`.
+    pos: [L; 16],
+    /// Squared error (up to float rounding; the same bits in every build).
+    err: L,
+    /// Least-squares inputs of these indices: Σ pos, Σ pos², Σ pos · (x − mean).
+    sk: L,
+    skk: L,
+    g: [L; 3],
+}
+
+/// Rounds (clamped) endpoint values to 5:6:5 fields.
+#[inline(always)]
+fn quantize<L: Lane>(c: [L; 3]) -> [L; 3] {
+    let (lo, hi, half) = (L::splat(0.0), L::splat(255.0), L::splat(0.5));
+    let r = (c[0].max(lo).min(hi) * L::splat(TO_FIELD[0]) + half).floor_clamped();
+    let g = (c[1].max(lo).min(hi) * L::splat(TO_FIELD[1]) + half).floor_clamped();
+    let b = (c[2].max(lo).min(hi) * L::splat(TO_FIELD[2]) + half).floor_clamped();
+    [r, g, b]
+}
+
+/// Indexes the centred texels `xc` against the 4-colour palette of fields `qa`, `qb`
+/// (ordered so the larger word is c0) into `c`, with the error and the least-squares sums;
+/// `var` is Σ |xc|², `mean` the texels' mean.
+#[inline(always)]
+fn evaluate<L: Lane>(xc: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L; 3], c: &mut Cand<L>) {
+    let word = |q: [L; 3]| q[0] * L::splat(WORD[0]) + q[1] * L::splat(WORD[1]) + q[2] * L::splat(WORD[2]);
+    let (wa, wb) = (word(qa), word(qb));
+    let swap = wa.lt(wb);
+    let q0 = v3(|k| L::select(swap, qb[k], qa[k]));
+    let q1 = v3(|k| L::select(swap, qa[k], qb[k]));
+    c.w0 = L::select(swap, wb, wa);
+    c.w1 = L::select(swap, wa, wb);
+    // Expanded endpoints, c0 relative to the mean, and the segment c0 → c1.
+    let e0 = v3(|k| q0[k] * L::splat(TO_VALUE[k]) - mean[k]);
+    let d = v3(|k| q1[k] * L::splat(TO_VALUE[k]) - mean[k] - e0[k]);
+    let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let zero = L::splat(0.0);
+    // Positions in palette steps, 3 (xc − e0)·d / |d|², rounded: xc·(d s) + (1/2 − e0·d s)
+    // with s = 3 / |d|² (0 when c0 == c1, which puts every texel at 0).
+    let step = L::select(zero.lt(dd), L::splat(3.0) / dd, zero);
+    let e0d = e0[0] * d[0] + e0[1] * d[1] + e0[2] * d[2];
+    let ds = v3(|k| d[k] * step);
+    let off = L::splat(0.5) - e0d * step;
+    let three = L::splat(3.0);
+    let (mut sk, mut skk) = (zero, zero);
+    let mut g = [zero; 3];
+    for t in 0..16 {
+        let x = xc[t];
+        let k = (x[0] * ds[0] + x[1] * ds[1] + x[2] * ds[2] + off).max(zero).min(three).floor_clamped();
+        c.pos[t] = k;
+        sk = sk + k;
+        skk = skk + k * k;
+        g[0] = g[0] + k * x[0];
+        g[1] = g[1] + k * x[1];
+        g[2] = g[2] + k * x[2];
+    }
+    // Σ |x − (c0 + d k/3)|² = Σ |xc − e0|² − 2/3 Σ k (xc − e0)·d + |d|²/9 Σ k², with
+    // Σ |xc − e0|² = var + 16 |e0|² (Σ xc = 0) and Σ k (xc − e0)·d = g·d − e0·d Σ k.
+    let e00 = e0[0] * e0[0] + e0[1] * e0[1] + e0[2] * e0[2];
+    let skp = g[0] * d[0] + g[1] * d[1] + g[2] * d[2] - e0d * sk;
+    c.err = var + L::splat(16.0) * e00 - L::splat(2.0 / 3.0) * skp + dd * L::splat(1.0 / 9.0) * skk;
+    c.sk = sk;
+    c.skk = skk;
+    c.g = g;
+}
+
+/// Least-squares endpoints for a candidate's indices (relative to the mean), and whether
+/// the system is regular (not every texel at one position).
+#[inline(always)]
+fn least_squares<L: Lane>(c: &Cand<L>) -> ([L; 3], [L; 3], L::Mask) {
+    // Weights of c0 and c1 are (3 − k)/3 and k/3; with α = 3 − k, β = k (integers):
+    let aa = L::splat(144.0) - L::splat(6.0) * c.sk + c.skk;
+    let bb = c.skk;
+    let ab = L::splat(3.0) * c.sk - c.skk;
+    let det = aa * bb - ab * ab;
+    let ok = L::splat(0.5).lt(det);
+    let scale = L::select(ok, L::splat(3.0) / det, L::splat(0.0));
+    // Σ α xc = −g and Σ β xc = g (Σ xc = 0).
+    let (sa, sb) = ((bb + ab) * scale, (aa + ab) * scale);
+    let zero = L::splat(0.0);
+    let fa = v3(|k| zero - c.g[k] * sa);
+    let fb = v3(|k| c.g[k] * sb);
+    (fa, fb, ok)
+}
+
+/// Encodes the blocks in the lanes of `x` (texel `t`, channel `k`, 0–255): the words c0, c1
+/// and the low and high 16 bits of the index bits, as exact integers (see [`pack`]).
+#[inline(always)]
+fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> [L; 4] {
+    let zero = L::splat(0.0);
+    let mut sum = [zero; 3];
+    for t in 0..16 {
+        for k in 0..3 {
+            sum[k] = sum[k] + x[t][k];
+        }
+    }
+    // Exact: the sums are integers and 1/16 a power of two, so the centred values are too.
+    let mean = v3(|k| sum[k] * L::splat(1.0 / 16.0));
+    let mut xc = [[zero; 3]; 16];
+    let mut cov = [zero; 6]; // xx xy xz yy yz zz
+    for t in 0..16 {
+        let d = v3(|k| x[t][k] - mean[k]);
+        xc[t] = d;
+        cov[0] = cov[0] + d[0] * d[0];
+        cov[1] = cov[1] + d[0] * d[1];
+        cov[2] = cov[2] + d[0] * d[2];
+        cov[3] = cov[3] + d[1] * d[1];
+        cov[4] = cov[4] + d[1] * d[2];
+        cov[5] = cov[5] + d[2] * d[2];
+    }
+    let rows = [[cov[0], cov[1], cov[2]], [cov[1], cov[3], cov[4]], [cov[2], cov[4], cov[5]]];
+    let norm = |r: [L; 3]| r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    // Start from the row of largest norm (never orthogonal to the principal axis).
+    let (mut v, mut nv) = (rows[0], norm(rows[0]));
+    for r in &rows[1..] {
+        let n = norm(*r);
+        let m = nv.lt(n);
+        v = v3(|k| L::select(m, r[k], v[k]));
+        nv = L::select(m, n, nv);
+    }
+    // Unnormalised steps (a short dependency chain): the start's norm is at most ~2e6 and the
+    // largest eigenvalue at most ~8e5 for 8-bit texels, so four steps stay below 1e30; then
+    // scaled by the largest component so that the squared norm cannot overflow.
+    for _ in 0..POWER_ITERATIONS {
+        v = v3(|i| rows[i][0] * v[0] + rows[i][1] * v[1] + rows[i][2] * v[2]);
+    }
+    let m = v[0].abs().max(v[1].abs()).max(v[2].abs());
+    let ok = L::splat(1e-30).lt(m);
+    let inv = L::select(ok, L::splat(1.0) / m, zero);
+    v = v3(|k| L::select(ok, v[k] * inv, v[k]));
+    let len2 = norm(v);
+    let ok = L::splat(1e-24).lt(len2);
+    let inv = L::select(ok, L::splat(1.0) / len2.sqrt(), zero);
+    let axis = v3(|k| L::select(ok, v[k] * inv, L::splat(0.57735)));
+    let (mut lo, mut hi) = (L::splat(f32::INFINITY), L::splat(f32::NEG_INFINITY));
+    for t in 0..16 {
+        let p = xc[t][0] * axis[0] + xc[t][1] * axis[1] + xc[t][2] * axis[2];
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let var = cov[0] + cov[3] + cov[5];
+    let qa = quantize(v3(|k| mean[k] + axis[k] * hi));
+    let qb = quantize(v3(|k| mean[k] + axis[k] * lo));
+    let mut best = Cand { w0: zero, w1: zero, pos: [zero; 16], err: zero, sk: zero, skk: zero, g: [zero; 3] };
+    evaluate(&xc, var, mean, qa, qb, &mut best);
+    let mut c = best;
+    for _ in 0..refines {
+        let (fa, fb, ok) = least_squares(&best);
+        let qa = quantize(v3(|k| mean[k] + fa[k]));
+        let qb = quantize(v3(|k| mean[k] + fb[k]));
+        evaluate(&xc, var, mean, qa, qb, &mut c);
+        let take = L::and(ok, c.err.lt(best.err));
+        best.w0 = L::select(take, c.w0, best.w0);
+        best.w1 = L::select(take, c.w1, best.w1);
+        for t in 0..16 {
+            best.pos[t] = L::select(take, c.pos[t], best.pos[t]);
+        }
+        best.err = L::select(take, c.err, best.err);
+        best.sk = L::select(take, c.sk, best.sk);
+        best.skk = L::select(take, c.skk, best.skk);
+        best.g = v3(|k| L::select(take, c.g[k], best.g[k]));
+    }
+    // BC1 index of position p: 0 → 0, 1 → 2, 2 → 3, 3 → 1; two bits per texel, summed as
+    // two exact 16-bit halves.
+    let (one, three, two_and_half) = (L::splat(1.0), L::splat(3.0), L::splat(2.5));
+    let mut bits = [zero; 2];
+    for h in 0..2 {
+        let mut scale = one;
+        for t in h * 8..h * 8 + 8 {
+            let p = best.pos[t];
+            let idx = p + one
+                - L::select(two_and_half.lt(p), three, zero)
+                - L::select(p.lt(L::splat(0.5)), one, zero);
+            bits[h] = bits[h] + idx * scale;
+            scale = scale * L::splat(4.0);
+        }
+    }
+    [best.w0, best.w1, bits[0], bits[1]]
+}
+
+/// Packs one block from the kernel's outputs: the words c0, c1 and the low and high 16 bits
+/// of the indices (exact integers as floats).
+#[inline(always)]
+fn pack(o: [f32; 4]) -> [u8; 8] {
+    let [a, b] = (o[0] as u16).to_le_bytes();
+    let [c, d] = (o[1] as u16).to_le_bytes();
+    let [e, f] = (o[2] as u16).to_le_bytes();
+    let [g, h] = (o[3] as u16).to_le_bytes();
+    [a, b, c, d, e, f, g, h]
+}
+
+/// Refits of each quality (`best` is not coded here).
+fn refines(quality: Quality) -> usize {
+    match quality {
+        Quality::Fast => 1,
+        _ => 2,
+    }
+}
+
+/// The scalar reference: one opaque, non-constant block through the same kernel with `f32`
+/// lanes (the same bits as its lane in a group).
+pub fn encode_block_reference(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 8] {
+    let x: [[f32; 3]; 16] = px.map(|p| [p[0] as f32, p[1] as f32, p[2] as f32]);
+    pack(kernel(&x, refines(quality)))
+}
+
+/// Encodes up to [`LANES`] opaque blocks given as RGBA texels (`px[t][l]`: texel `t` of lane
+/// `l`, little-endian RGBA; only RGB is read) through the lane kernel, portable or AVX2.
+fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, wide: bool) -> [[u8; 8]; LANES] {
+    #[inline(always)]
+    fn body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
+        let mut x = [[F8([0.0; LANES]); 3]; 16];
+        for t in 0..16 {
+            for k in 0..3 {
+                for l in 0..LANES {
+                    x[t][k].0[l] = (px[t][l] >> (8 * k) & 255) as f32;
+                }
+            }
+        }
+        let o = kernel(&x, refines);
+        let mut out = [[0u8; 8]; LANES];
+        for l in 0..LANES {
+            out[l] = pack([o[0].0[l], o[1].0[l], o[2].0[l], o[3].0[l]]);
+        }
+        out
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2")]
+    unsafe fn wide_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
+        body(px, refines)
+    }
+
+    fn portable_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
+        body(px, refines)
+    }
+    let n = refines(quality);
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`).
+        return unsafe { wide_body(px, n) };
+    }
+    let _ = wide;
+    portable_body(px, n)
+}
+
+/// Encodes the colour blocks of block row `by` of an RGBA8 level (`width × height`, rows
+/// top first; edges replicated past the border as [`super::encode`] pads them) into `out`:
+/// block `bx`'s 8 bytes at `out[bx * stride + offset..][..8]`. `mode` as for
+/// [`encode_color`]; `quality` must be `Fast` or `Normal` (the lane kernel's), and `wide`
+/// selects the AVX2 build (only when [`wide_kernel_available`]). Blocks that are constant,
+/// or have texels under a BC1 alpha cutoff, are coded by [`encode_color`].
+#[allow(clippy::too_many_arguments)]
+pub fn encode_row(
+    rgba: &[u8],
+    width: usize,
+    height: usize,
+    by: usize,
+    mode: ColorMode,
+    quality: Quality,
+    wide: bool,
+    out: &mut [u8],
+    stride: usize,
+    offset: usize,
+) {
+    let bw = width.div_ceil(4);
+    let cut = if mode.four_only { None } else { mode.alpha_cutoff.map(u32::from) };
+    let full_rows = by * 4 + 4 <= height;
+    let texel = |x: usize, y: usize| {
+        let o = (y * width + x) * 4;
+        u32::from_le_bytes([rgba[o], rgba[o + 1], rgba[o + 2], rgba[o + 3]])
+    };
+    let mut bx0 = 0;
+    while bx0 < bw {
+        let n = LANES.min(bw - bx0);
+        let mut px = [[0u32; LANES]; 16];
+        if full_rows && (bx0 + LANES) * 4 <= width {
+            for y in 0..4 {
+                let o = ((by * 4 + y) * width + bx0 * 4) * 4;
+                let row = &rgba[o..o + LANES * 16];
+                for l in 0..LANES {
+                    for x in 0..4 {
+                        let i = (l * 4 + x) * 4;
+                        px[y * 4 + x][l] = u32::from_le_bytes([row[i], row[i + 1], row[i + 2], row[i + 3]]);
+                    }
+                }
+            }
+        } else {
+            // Lanes past the row's end repeat its last block (their output is dropped).
+            for l in 0..LANES {
+                let bx = (bx0 + l).min(bw - 1);
+                for t in 0..16 {
+                    px[t][l] = texel((bx * 4 + t % 4).min(width - 1), (by * 4 + t / 4).min(height - 1));
+                }
+            }
+        }
+        let enc = kernel_group(&px, quality, wide);
+        for l in 0..n {
+            let uniform = (1..16).all(|t| (px[t][l] ^ px[0][l]) & 0xFF_FFFF == 0);
+            let cut_out = cut.is_some_and(|c| (0..16).any(|t| px[t][l] >> 24 < c));
+            let dst = &mut out[(bx0 + l) * stride + offset..][..8];
+            if uniform || cut_out {
+                let block: [[u8; 4]; 16] = std::array::from_fn(|t| px[t][l].to_le_bytes());
+                dst.copy_from_slice(&encode_color(&block, mode, quality));
+            } else {
+                dst.copy_from_slice(&enc[l]);
+            }
+        }
+        bx0 += LANES;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic xorshift bytes.
+    fn rng(seed: u64) -> impl FnMut() -> u8 {
+        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 24) as u8
+        }
+    }
+
+    /// Random, two-colour, gradient, gray, near-constant and extreme blocks.
+    fn test_blocks() -> Vec<[[u8; 4]; 16]> {
+        let mut r = rng(7);
+        let mut v = Vec::new();
+        for i in 0..400 {
+            let kind = i % 8;
+            let a = [r(), r(), r()];
+            let b = [r(), r(), r()];
+            let block: [[u8; 4]; 16] = std::array::from_fn(|t| {
+                let f = t as f32 / 15.0;
+                match kind {
+                    0 => [r(), r(), r(), 255],
+                    1 => {
+                        let c = if r() & 1 == 0 { a } else { b };
+                        [c[0], c[1], c[2], 255]
+                    }
+                    2 => {
+                        let m = |k: usize| (a[k] as f32 * (1.0 - f) + b[k] as f32 * f).round() as u8;
+                        [m(0), m(1), m(2), 255]
+                    }
+                    3 => {
+                        let g = r();
+                        [g, g, g, 255]
+                    }
+                    4 => {
+                        let mut n = |c: u8| c.saturating_add(r() & 3);
+                        [n(a[0]), n(a[1]), n(a[2]), 255]
+                    }
+                    5 => {
+                        let e = if t % 3 == 0 { 0 } else { 255 };
+                        [e, 255 - e, e, 255]
+                    }
+                    6 => [a[0], (t * 17) as u8, a[2], 255],
+                    _ => {
+                        let m = |k: usize| (a[k] as f32 * (1.0 - f) + b[k] as f32 * f).round() as u8;
+                        [m(0).saturating_add(r() & 7), m(1), m(2).saturating_sub(r() & 7), 255]
+                    }
+                }
+            });
+            v.push(block);
+        }
+        v
+    }
+
+    fn lanes_of(blocks: &[[[u8; 4]; 16]]) -> [[u32; LANES]; 16] {
+        std::array::from_fn(|t| std::array::from_fn(|l| u32::from_le_bytes(blocks[l][t])))
+    }
+
+    #[test]
+    fn lane_kernel_equals_the_scalar_reference_in_both_builds() {
+        let blocks = test_blocks();
+        for q in [Quality::Fast, Quality::Normal] {
+            for group in blocks.chunks_exact(LANES) {
+                let px = lanes_of(group);
+                let mut builds = vec![kernel_group(&px, q, false)];
+                if wide_kernel_available() {
+                    builds.push(kernel_group(&px, q, true));
+                }
+                for enc in builds {
+                    for l in 0..LANES {
+                        assert_eq!(enc[l], encode_block_reference(&group[l], q), "{q:?} {:?}", group[l]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Squared error of a block's exact decode against its texels.
+    fn block_error(px: &[[u8; 4]; 16], b: &[u8; 8]) -> f32 {
+        let c0 = u16::from_le_bytes([b[0], b[1]]);
+        let c1 = u16::from_le_bytes([b[2], b[3]]);
+        let pal = super::super::palette::bc1_palette_f32(c0, c1, c0 > c1);
+        let bits = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
+        (0..16)
+            .map(|t| {
+                let p = pal[(bits >> (2 * t)) as usize & 3];
+                (0..3).map(|k| (p[k] - px[t][k] as f32).powi(2)).sum::<f32>()
+            })
+            .sum()
+    }
+
+    #[test]
+    fn blocks_are_four_colour_with_nearest_indices_and_refits_help() {
+        for px in test_blocks() {
+            let fast = encode_block_reference(&px, Quality::Fast);
+            let normal = encode_block_reference(&px, Quality::Normal);
+            for b in [fast, normal] {
+                let (c0, c1) = (u16::from_le_bytes([b[0], b[1]]), u16::from_le_bytes([b[2], b[3]]));
+                assert!(c0 >= c1, "4-colour order {c0} {c1}");
+                if c0 == c1 {
+                    assert_eq!(&b[4..], &[0; 4], "one colour: index 0");
+                }
+                // The indices are the nearest palette entries (up to float ties).
+                let pal = super::super::palette::bc1_palette_f32(c0, c1, true);
+                let n = if c0 == c1 { 1 } else { 4 };
+                let bits = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
+                for t in 0..16 {
+                    let e = |i: usize| (0..3).map(|k| (pal[i][k] - px[t][k] as f32).powi(2)).sum::<f32>();
+                    let got = e((bits >> (2 * t)) as usize & 3);
+                    let min = (0..n).map(e).fold(f32::INFINITY, f32::min);
+                    assert!(got <= min + 1e-2 * (1.0 + min), "texel {t}: {got} vs {min} in {px:?}");
+                }
+            }
+            assert!(block_error(&px, &normal) <= block_error(&px, &fast) + 1e-2, "{px:?}");
+        }
+    }
+
+    #[test]
+    fn two_colour_blocks_that_fit_565_are_exact() {
+        // Colours on the 5:6:5 grid (bit-replicated 8-bit values are the expanded fields).
+        let e5 = |v: u8| (v << 3) | (v >> 2);
+        let e6 = |v: u8| (v << 2) | (v >> 4);
+        let a = [e5(27), e6(50), e5(3), 255];
+        let b = [e5(2), e6(9), e5(30), 255];
+        let px: [[u8; 4]; 16] = std::array::from_fn(|t| if t % 5 < 2 { a } else { b });
+        for q in [Quality::Fast, Quality::Normal] {
+            let blk = encode_block_reference(&px, q);
+            let dec = super::super::bc1::decode_block(&blk);
+            assert_eq!(dec, px, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn row_encoding_matches_per_block_encoding_with_fallbacks() {
+        // 37 × 9: partial blocks on the right and bottom, a constant area, cut-out texels.
+        let (w, h) = (37usize, 9usize);
+        let mut r = rng(3);
+        let mut rgba = vec![0u8; w * h * 4];
+        for y in 0..h {
+            for x in 0..w {
+                let o = (y * w + x) * 4;
+                let px = if x < 8 {
+                    [40, 80, 120, 255]
+                } else {
+                    [r(), (x * 7) as u8, (y * 20) as u8, if x > 30 && y < 4 { r() } else { 255 }]
+                };
+                rgba[o..o + 4].copy_from_slice(&px);
+            }
+        }
+        let bw = w.div_ceil(4);
+        for mode in [
+            ColorMode { four_only: false, alpha_cutoff: Some(128) },
+            ColorMode { four_only: false, alpha_cutoff: None },
+            ColorMode { four_only: true, alpha_cutoff: None },
+        ] {
+            for q in [Quality::Fast, Quality::Normal] {
+                for wide in [false, wide_kernel_available()] {
+                    for by in 0..h.div_ceil(4) {
+                        let mut out = vec![0u8; bw * 16];
+                        encode_row(&rgba, w, h, by, mode, q, wide, &mut out, 16, 8);
+                        for bx in 0..bw {
+                            let px = super::super::gather(&rgba, w, h, bx, by);
+                            let opaque = mode.alpha_cutoff.is_none()
+                                || mode.four_only
+                                || px.iter().all(|p| p[3] >= mode.alpha_cutoff.unwrap_or(0));
+                            let uniform = px.iter().all(|p| p[..3] == px[0][..3]);
+                            let want = if opaque && !uniform {
+                                encode_block_reference(&px, q)
+                            } else {
+                                encode_color(&px, mode, q)
+                            };
+                            assert_eq!(
+                                out[bx * 16 + 8..bx * 16 + 16],
+                                want,
+                                "{mode:?} {q:?} block {bx},{by}"
+                            );
+                            assert_eq!(out[bx * 16..bx * 16 + 8], [0; 8], "other bytes untouched");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// Not a check: ns per block of the lane kernel (random blocks, or the blocks of the image
+    /// named by `KILN_TIME_IMAGE`) and of `encode` on a constant image, best of 30.
+    /// `cargo test --release -p kiln-bake --lib time_kernel -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn time_kernel() {
+        let mut s = 1u64;
+        let mut r = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s as u32
+        };
+        let mut groups: Vec<[[u32; LANES]; 16]> =
+            (0..1024).map(|_| std::array::from_fn(|_| std::array::from_fn(|_| r() & 0x3F3F3F3F))).collect();
+        if let Ok(path) = std::env::var("KILN_TIME_IMAGE") {
+            let (img, _) =
+                crate::io::image::read_image(std::path::Path::new(&path), crate::image::ColorSpace::Srgb)
+                    .unwrap();
+            let rgba = super::super::rgba8_from_image(&img).unwrap();
+            let (w, h) = (img.width as usize, img.height as usize);
+            groups.clear();
+            for by in 0..h / 4 {
+                for bx0 in (0..w / 4 - LANES).step_by(LANES) {
+                    groups.push(std::array::from_fn(|t| {
+                        std::array::from_fn(|l| {
+                            let o = ((by * 4 + t / 4) * w + (bx0 + l) * 4 + t % 4) * 4;
+                            u32::from_le_bytes([rgba[o], rgba[o + 1], rgba[o + 2], rgba[o + 3]])
+                        })
+                    }));
+                }
+            }
+            groups.truncate(4096);
+            for q in [Quality::Fast, Quality::Normal] {
+                let mut ns = f64::INFINITY;
+                for _ in 0..10 {
+                    let t = std::time::Instant::now();
+                    let opts = super::super::EncodeOptions { quality: q, alpha_cutoff: None };
+                    let _ = super::super::encode(
+                        crate::texture::TextureFormat::Bc1,
+                        &rgba,
+                        w as u32,
+                        h as u32,
+                        opts,
+                    );
+                    ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / ((w / 4) * (h / 4)) as f64);
+                }
+                eprintln!("{q:?} image encode: {ns:.1} ns/block = {:.0} Mpix/s", 16e3 / ns);
+            }
+        }
+        let n = groups.len() as f64;
+        for q in [Quality::Fast, Quality::Normal] {
+            let mut ns = f64::INFINITY;
+            for _ in 0..30 {
+                let t = std::time::Instant::now();
+                let _ = super::super::encode(
+                    crate::texture::TextureFormat::Bc1,
+                    &vec![7u8; 512 * 512 * 4],
+                    512,
+                    512,
+                    super::super::EncodeOptions { quality: q, alpha_cutoff: None },
+                );
+                ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (128.0 * 128.0));
+            }
+            eprintln!("{q:?} constant image encode: {ns:.1} ns/block");
+        }
+        for q in [Quality::Fast, Quality::Normal] {
+            for wide in [false, true] {
+                let mut acc = 0u8;
+                let mut ns = f64::INFINITY;
+                for _ in 0..30 {
+                    let t = std::time::Instant::now();
+                    for g in &groups {
+                        acc ^= kernel_group(g, q, wide)[3][5];
+                    }
+                    ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (n * LANES as f64));
+                }
+                eprintln!("{q:?} wide {wide}: {ns:.1} ns/block = {:.0} Mpix/s ({acc})", 16e3 / ns);
+            }
+        }
+    }
+}
