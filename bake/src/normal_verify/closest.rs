@@ -2,7 +2,7 @@
 //! closest-point queries only (sphere tracing on the unsigned distance).
 //!
 //! This is the verifier's own geometry engine, deliberately independent of the baker's ray
-//! casting (`crate::ray`, obvhs Möller–Trumbore): a binary AABB tree with median splits, a
+//! casting (`crate::ray`, kiln's Möller–Trumbore kernel): a binary AABB tree with median splits, a
 //! best-first descent pruned by the squared distance to each box, and Ericson's closest point on a
 //! triangle with its barycentrics. Distances are in the mesh's world units.
 //!

@@ -6,18 +6,18 @@
 //! at once; leaves are runs of [`Packet`]s, four triangles each, stored structure-of-arrays with
 //! precomputed edges and normal so four triangles are tested at once.
 //!
-//! Build: obvhs 0.4 builds a binary BVH (PLOC, Meister & Bittner 2018, with reinsertion; one
-//! triangle per leaf), which is collapsed top-down into 8-wide nodes by repeatedly opening the
-//! child with the largest surface area (Wald et al. 2008); any subtree of at most four triangles
-//! becomes one leaf packet. Child boxes are padded outward by a few ULPs-worth of their size so
+//! Build: a binary BVH by binned SAH ([`super::sah`], leaves of at most four triangles) is
+//! collapsed top-down into 8-wide nodes by repeatedly opening the child with the largest surface
+//! area (Wald et al. 2008); any subtree of at most four triangles becomes one leaf packet. (The
+//! binned SAH tree traverses 10–20% faster here than obvhs 0.4's PLOC tree collapsed the same
+//! way, and builds about as fast.) Child boxes are padded outward by a few ULPs-worth of their size so
 //! that the slab test's rounding never culls a box whose triangle the triangle test would hit.
 //! Degenerate triangles (zero normal) and triangles with non-finite corners are left out: they
 //! can never be hit.
 
+use super::sah::Bvh2;
 use glam::Vec3;
-use obvhs::bvh2::{builder::build_bvh2_from_tris, Bvh2};
-use obvhs::triangle::Triangle;
-use obvhs::BvhBuildParams;
+use glam::Vec3A;
 
 /// Children per inner node.
 pub(super) const WIDTH: usize = 8;
@@ -111,21 +111,24 @@ struct Bounds {
 impl WideBvh {
     /// Builds the BVH over the triangles `tris` (which must all pass [`Prepared::new`]), whose
     /// global ids are `ids`; `None` when there are none.
-    pub fn build(tris: &[Triangle], ids: &[u32]) -> Option<WideBvh> {
+    pub fn build(tris: &[[Vec3A; 3]], ids: &[u32]) -> Option<WideBvh> {
         if tris.is_empty() {
             return None;
         }
-        let params = BvhBuildParams { max_prims_per_leaf: 1, ..BvhBuildParams::medium_build() };
-        let bvh2 = build_bvh2_from_tris(tris, params, &mut Default::default());
-        // Triangles below each BVH2 node (children follow their parents in obvhs' layout).
+        let bvh2 = super::sah::build(tris);
         let counts = subtree_counts(&bvh2);
         let bounds = |n: usize| {
-            let a = bvh2.nodes[n].aabb();
+            let a = &bvh2.nodes[n];
             Bounds { min: a.min.into(), max: a.max.into() }
+        };
+        let is_leaf = |n: usize| bvh2.nodes[n].count > 0;
+        let half_area = |n: usize| {
+            let d = bvh2.nodes[n].max - bvh2.nodes[n].min;
+            d.x * d.y + d.y * d.z + d.z * d.x
         };
         let mut out = WideBvh { nodes: Vec::new(), packets: Vec::new(), root: 0, stack_capacity: 0 };
         let mut max_depth = 1usize;
-        if counts[0] as usize <= PACKET || bvh2.nodes[0].is_leaf() {
+        if counts[0] as usize <= PACKET || is_leaf(0) {
             out.root = out.leaf(&bvh2, 0, tris, ids);
         } else {
             // (BVH2 node, wide node to fill, depth of that wide node).
@@ -133,23 +136,18 @@ impl WideBvh {
             out.nodes.push(EMPTY_NODE);
             while let Some((n2, wide, depth)) = work.pop() {
                 max_depth = max_depth.max(depth);
-                let first = bvh2.nodes[n2].first_index as usize;
+                let first = bvh2.nodes[n2].first as usize;
                 let mut members: Vec<usize> = vec![first, first + 1];
                 while members.len() < WIDTH {
                     // Open the largest child that is too big for one leaf packet.
                     let pick = members
                         .iter()
                         .enumerate()
-                        .filter(|&(_, &m)| counts[m] as usize > PACKET && !bvh2.nodes[m].is_leaf())
-                        .max_by(|a, b| {
-                            bvh2.nodes[*a.1]
-                                .aabb()
-                                .half_area()
-                                .total_cmp(&bvh2.nodes[*b.1].aabb().half_area())
-                        })
+                        .filter(|&(_, &m)| counts[m] as usize > PACKET && !is_leaf(m))
+                        .max_by(|a, b| half_area(*a.1).total_cmp(&half_area(*b.1)))
                         .map(|(i, _)| i);
                     let Some(i) = pick else { break };
-                    let f = bvh2.nodes[members[i]].first_index as usize;
+                    let f = bvh2.nodes[members[i]].first as usize;
                     members[i] = f;
                     members.push(f + 1);
                 }
@@ -160,7 +158,7 @@ impl WideBvh {
                         node.planes[2 * a][slot] = b.min[a];
                         node.planes[2 * a + 1][slot] = b.max[a];
                     }
-                    let r = if counts[m] as usize <= PACKET || bvh2.nodes[m].is_leaf() {
+                    let r = if counts[m] as usize <= PACKET || is_leaf(m) {
                         out.leaf(&bvh2, m, tris, ids)
                     } else {
                         let index = out.nodes.len() as u32;
@@ -179,14 +177,14 @@ impl WideBvh {
 
     /// Appends the triangles below BVH2 node `n` as one leaf (packets of four) and returns its
     /// reference.
-    fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[Triangle], ids: &[u32]) -> u32 {
+    fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[[Vec3A; 3]], ids: &[u32]) -> u32 {
         let mut prims = Vec::new();
         let mut stack = vec![n];
         while let Some(m) = stack.pop() {
             let node = &bvh2.nodes[m];
-            let first = node.first_index as usize;
-            if node.is_leaf() {
-                prims.extend(bvh2.primitive_indices[first..first + node.prim_count as usize].iter().copied());
+            let first = node.first as usize;
+            if node.count > 0 {
+                prims.extend(bvh2.prims[first..first + node.count as usize].iter().copied());
             } else {
                 stack.push(first + 1);
                 stack.push(first);
@@ -197,7 +195,7 @@ impl WideBvh {
             let mut p = EMPTY_PACKET;
             for (lane, &prim) in chunk.iter().enumerate() {
                 let tri = &tris[prim as usize];
-                let t = Prepared::new(tri.v0.into(), tri.v1.into(), tri.v2.into()).unwrap_or(ZERO_TRIANGLE);
+                let t = Prepared::new(tri[0].into(), tri[1].into(), tri[2].into()).unwrap_or(ZERO_TRIANGLE);
                 for a in 0..3 {
                     p.v0[a][lane] = t.v0[a];
                     p.f1[a][lane] = t.f1[a];
@@ -208,8 +206,8 @@ impl WideBvh {
             }
             self.packets.push(p);
         }
-        // A BVH2 leaf holds one triangle (`max_prims_per_leaf: 1`), so a leaf has at most
-        // PACKET triangles; longer runs (never built) would still be encoded up to 16 packets.
+        // A BVH2 leaf holds at most `sah::LEAF_SIZE` = PACKET triangles, so a leaf is one packet;
+        // longer runs (never built) would still be encoded up to 16 packets.
         let count = (self.packets.len() as u32 - first).clamp(1, 16);
         leaf_ref(first, count)
     }
@@ -251,17 +249,17 @@ fn pad(b: Bounds) -> Bounds {
 /// Triangles in each BVH2 node's subtree.
 fn subtree_counts(bvh2: &Bvh2) -> Vec<u32> {
     let mut counts = vec![0u32; bvh2.nodes.len()];
-    // Post-order over an explicit stack (obvhs' node order is not guaranteed bottom-up).
+    // Post-order over an explicit stack.
     let mut stack = vec![(0usize, false)];
     while let Some((n, done)) = stack.pop() {
         let node = &bvh2.nodes[n];
-        if node.is_leaf() {
-            counts[n] = node.prim_count;
+        if node.count > 0 {
+            counts[n] = node.count;
         } else if done {
-            let f = node.first_index as usize;
+            let f = node.first as usize;
             counts[n] = counts[f] + counts[f + 1];
         } else {
-            let f = node.first_index as usize;
+            let f = node.first as usize;
             stack.push((n, true));
             stack.push((f, false));
             stack.push((f + 1, false));

@@ -7,9 +7,8 @@
 //! stored structure-of-arrays so one 8-lane slab test checks all children of a node, leaves of
 //! four-triangle packets with precomputed edges tested at once, an any-hit that returns on the
 //! first hit, and a closest hit that shrinks the ray as it finds hits, visits nearer children
-//! first and drops stack entries behind the best hit ([`bvh`] for the layout and the build,
-//! [`kernel`] for the traversal). obvhs 0.4 still builds the binary BVH that is collapsed into
-//! the wide one. Triangles are intersected on both sides (Möller & Trumbore 1997), so back faces
+//! first and drops stack entries behind the best hit ([`bvh`] for the layout and the collapse,
+//! [`sah`] for the binned-SAH binary BVH it is collapsed from, [`kernel`] for the traversal). Triangles are intersected on both sides (Möller & Trumbore 1997), so back faces
 //! occlude like front faces, as in Cycles.
 //!
 //! Conventions and units:
@@ -48,14 +47,15 @@
 
 mod bvh;
 mod kernel;
+mod sah;
 #[cfg(test)]
 mod tests;
 
 use crate::mesh::Mesh;
 use bvh::{Prepared, WideBvh};
 use glam::Vec3;
+use glam::Vec3A;
 use kernel::{Best, Portable, RayPre};
-use obvhs::triangle::Triangle;
 
 /// A closest-hit result.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,7 +105,7 @@ impl Scene {
             for (i, t) in m.indices.iter().enumerate() {
                 let p = |j: usize| m.positions[t[j] as usize];
                 if Prepared::new(p(0), p(1), p(2)).is_some() {
-                    tris.push(Triangle { v0: p(0).into(), v1: p(1).into(), v2: p(2).into() });
+                    tris.push([p(0), p(1), p(2)].map(Vec3A::from));
                     ids.push(offsets[k] + i as u32);
                 }
             }
