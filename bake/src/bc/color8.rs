@@ -515,6 +515,8 @@ pub fn encode_row(
         let o = (y * width + x) * 4;
         u32::from_le_bytes([rgba[o], rgba[o + 1], rgba[o + 2], rgba[o + 3]])
     };
+    // The last constant block's colour and code (no colour has bit 24 set: none yet).
+    let mut last_flat = (1u32 << 24, [0u8; 8]);
     let mut bx0 = 0;
     while bx0 < bw {
         let n = LANES.min(bw - bx0);
@@ -539,16 +541,29 @@ pub fn encode_row(
                 }
             }
         }
-        let enc = kernel_group(&px, quality, wide);
+        // Per lane: 0 = the kernel's block, 1 = constant colour, 2 = cut-out (scalar encoder).
+        let mut kind = [0u8; LANES];
         for l in 0..n {
             let uniform = (1..16).all(|t| (px[t][l] ^ px[0][l]) & 0xFF_FFFF == 0);
             let cut_out = cut.is_some_and(|c| (0..16).any(|t| px[t][l] >> 24 < c));
+            kind[l] = if cut_out { 2 } else { uniform as u8 };
+        }
+        // Flat areas: no kernel call when no lane needs it.
+        let enc = if kind[..n].contains(&0) { kernel_group(&px, quality, wide) } else { [[0; 8]; LANES] };
+        for l in 0..n {
             let dst = &mut out[(bx0 + l) * stride + offset..][..8];
-            if uniform || cut_out {
-                let block: [[u8; 4]; 16] = std::array::from_fn(|t| px[t][l].to_le_bytes());
-                dst.copy_from_slice(&encode_color(&block, mode, quality));
-            } else {
-                dst.copy_from_slice(&enc[l]);
+            match kind[l] {
+                0 => dst.copy_from_slice(&enc[l]),
+                1 if px[0][l] & 0xFF_FFFF == last_flat.0 => dst.copy_from_slice(&last_flat.1),
+                k => {
+                    let block: [[u8; 4]; 16] = std::array::from_fn(|t| px[t][l].to_le_bytes());
+                    let b = encode_color(&block, mode, quality);
+                    if k == 1 {
+                        // The colour alone decides a constant opaque block (`mode` is fixed).
+                        last_flat = (px[0][l] & 0xFF_FFFF, b);
+                    }
+                    dst.copy_from_slice(&b);
+                }
             }
         }
         bx0 += LANES;
