@@ -9,7 +9,8 @@ script alternates, `--reps` times (the order flipped every other repetition): ki
 embreex (tnear 0, one thread: embreex's run() is a serial loop), any-hit (`OCCLUDED`) and, with
 `--closest`, closest hit (`output=1`). Throughput is Mrays per CPU-second of the tracing thread
 (`time.thread_time()`; kiln: /proc/thread-self/schedstat); the table has medians, the agreement of the
-answers (any: hit flags; closest: hit triangle ids) and kiln / Embree.
+answers (any: hit flags; closest: hit triangle ids), kiln / Embree, and build times (least wall ms of 3:
+kiln's `Scene::new` on one thread, embreex's `TriangleMesh` + first query with TBB on every core).
 
     python3 -m venv .venv && .venv/bin/pip install embreex==4.4.0.post1 numpy
     cargo build --release -p kiln-bake --example ray_bench
@@ -76,13 +77,14 @@ def main() -> None:
     queries = ["any", "closest"] if args.closest else ["any"]
     print(
         "| ray set | triangles | rays | query | hit % | agreement | Embree (embreex) Mrays/CPU-s | kiln Mrays/CPU-s "
-        "| **kiln / Embree** | kiln / Embree per rep (min–max) | build ms kiln / embreex |"
+        "| **kiln / Embree** | kiln / Embree per rep (min–max) | build wall ms kiln (1 thread) / embreex (TBB) |"
     )
     print("|---|---:|---:|---|---:|---:|---:|---:|---:|---|---|")
     for case in cases:
         rays = np.fromfile(args.folder / f"{case}.rays", dtype="<f4").reshape(-1, 7)
         tris = np.fromfile(args.folder / f"{case}.tris", dtype="<f4").reshape(-1, 3, 3)
-        scene, embree_build = embree_scene(tris)
+        builds_e = [embree_scene(tris) for _ in range(3)]
+        scene, embree_build = builds_e[-1][0], min(b[1] for b in builds_e)
         for query in queries:
             kiln, embree, ratios, builds = [], [], [], []
             e_answer = None
@@ -96,7 +98,7 @@ def main() -> None:
                 kiln.append(k["mrays"])
                 embree.append(e)
                 ratios.append(k["mrays"] / e)
-                builds.append(k["build_ms"])
+                builds.append(k.get("build_wall_ms_min", k["build_ms"]))
             if query == "any":
                 k_answer = np.fromfile(args.folder / f"{case}.any.kiln", dtype=np.uint8).astype(bool)
                 hit = e_answer.mean()

@@ -11,7 +11,8 @@
 //! cargo run --release -p kiln-bake --example ray_bench -- gen MESH DIR NAME [RAYS]
 //! ```
 //! `time` prints one JSON line: Mrays per CPU-second of the tracing thread, the build time (ms of
-//! thread CPU time, median of 3; the build runs on one thread) and the fraction of rays that hit; it writes kiln's answers to
+//! thread CPU time, median of 3, which the kernel accounts in scheduler ticks: ±4 ms; and the
+//! least wall time of the 3; the build runs on one thread) and the fraction of rays that hit; it writes kiln's answers to
 //! DIR/CASE.<query>.kiln (any: one byte per ray; closest: i32 triangle id, -1 for a miss).
 
 use glam::Vec3;
@@ -19,6 +20,7 @@ use kiln_bake::io::mesh::read_mesh;
 use kiln_bake::ray::Scene;
 use kiln_bake::Mesh;
 use std::path::Path;
+use std::time::Instant;
 
 /// CPU seconds of the calling thread (`/proc/thread-self/schedstat`, nanoseconds).
 fn thread_cpu_seconds() -> f64 {
@@ -59,14 +61,16 @@ fn time(dir: &Path, case: &str, query: &str) {
     let positions: Vec<Vec3> = t.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
     let indices = (0..positions.len() as u32 / 3).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
     let mesh = Mesh { positions, normals: None, uvs: None, tangents: None, indices, ranges: vec![] };
-    let mut builds = Vec::new();
+    let (mut builds, mut walls) = (Vec::new(), Vec::new());
     let mut scene = None;
     for _ in 0..3 {
-        let c0 = thread_cpu_seconds();
+        let (c0, t0) = (thread_cpu_seconds(), Instant::now());
         scene = Some(Scene::new(&[&mesh]));
+        walls.push(t0.elapsed().as_secs_f64() * 1e3);
         builds.push((thread_cpu_seconds() - c0) * 1e3);
     }
     builds.sort_by(f64::total_cmp);
+    walls.sort_by(f64::total_cmp);
     let scene = scene.expect("scene");
     let r = floats(&dir.join(format!("{case}.rays")));
     let rays: Vec<(Vec3, Vec3, f32)> =
@@ -97,10 +101,11 @@ fn time(dir: &Path, case: &str, query: &str) {
         _ => panic!("query must be any or closest"),
     };
     println!(
-        "{{\"case\": \"{case}\", \"query\": \"{query}\", \"rays\": {}, \"mrays\": {:.4}, \"build_ms\": {:.3}, \"hit_fraction\": {:.6}, \"wide_kernel\": {}}}",
+        "{{\"case\": \"{case}\", \"query\": \"{query}\", \"rays\": {}, \"mrays\": {:.4}, \"build_ms\": {:.3}, \"build_wall_ms_min\": {:.3}, \"hit_fraction\": {:.6}, \"wide_kernel\": {}}}",
         rays.len(),
         rays.len() as f64 / seconds.max(1e-9) / 1e6,
         builds[1],
+        walls[0],
         hits as f64 / rays.len().max(1) as f64,
         kiln_bake::ray::wide_kernel_available()
     );
