@@ -21,10 +21,25 @@
 //! Cycles. Directions below the geometric surface (possible because `N` is the smooth normal)
 //! are traced too and usually hit the mesh itself, as in Cycles.
 //!
+//! Adaptive sampling (`noise_threshold > 0`): a texel's rays are traced in rounds that end at
+//! powers of two (16, 32, 64, … up to `samples`, the maximum; every power-of-two prefix of the
+//! sequence is a stratified (0, m, 2)-net). After each round the texel's error is estimated from
+//! its own rays alone, `e(n) = sqrt(q (1 − q)) · n^(−3/4)` with `q = (v + ½) / (n + 1)` (`v` of
+//! `n` rays unoccluded): the binomial spread at the `n^(−3/4)` rate these Sobol points converge
+//! at on AO (measured: RMSE 0.038 → 0.0017 from 16 to 1024 spp on spot), and the texel stops once
+//! `e(n) ≤ noise_threshold`. The `½` keeps texels whose every ray so far is unoccluded (or every
+//! ray occluded) from stopping at once: they stop at 128 rays for the default threshold 0.002 (64 for
+//! 0.004, 512 for 0.0005), because a thin occluder near the horizon can hide from the first 32 rays (on spot, 38%
+//! of texels see no occluder in 32 rays, and their bias is up to 0.09). The estimator of Cycles'
+//! adaptive sampling (the difference between two halves of the samples) was measured too and is
+//! worse here: with binary visibility and stratified points the two halves often agree exactly
+//! while the texel is still far from converged (see BENCHMARKS.md, "AO"). Each texel's rounds
+//! depend only on its own rays, so the output is the same on any thread count.
+//!
 //! Texels outside every chart are dilated from the nearest chart texel ([`crate::dilate`]); the
 //! rest of the map is 1.0.
 //!
-//! Cost: `S` any-hit rays per texel (or vertex); tiles run in parallel with rayon and the output
+//! Cost: `S` any-hit rays per texel (or vertex), or fewer with adaptive sampling; tiles run in parallel with rayon and the output
 //! is identical for any thread count.
 
 use crate::dilate::dilate;
@@ -50,11 +65,21 @@ pub struct AoSettings {
     pub max_distance: Option<f32>,
     /// Texels of dilation around the charts.
     pub dilate: u32,
+    /// Adaptive sampling: a texel (or vertex) stops tracing once its estimated RMS error is at
+    /// most this (AO units; see the module documentation); `samples` is then the maximum. `0`:
+    /// every texel traces `samples` rays.
+    pub noise_threshold: f32,
 }
+
+/// The default [`AoSettings::noise_threshold`].
+pub const DEFAULT_NOISE_THRESHOLD: f32 = 0.002;
+
+/// The first round of an adaptive bake: rays every texel traces at least.
+pub const ADAPTIVE_MIN_SAMPLES: u32 = 16;
 
 impl Default for AoSettings {
     fn default() -> Self {
-        AoSettings { samples: 256, max_distance: None, dilate: 8 }
+        AoSettings { samples: 256, max_distance: None, dilate: 8, noise_threshold: DEFAULT_NOISE_THRESHOLD }
     }
 }
 
@@ -72,6 +97,10 @@ impl AoSettings {
             if d.is_nan() || d <= 0.0 {
                 return Err(Error::Invalid(format!("--max-distance must be positive (got {d})")));
             }
+        }
+        let t = self.noise_threshold;
+        if !(t.is_finite() && (0.0..1.0).contains(&t)) {
+            return Err(Error::Invalid(format!("--noise-threshold must be in [0, 1) (got {t})")));
         }
         Ok(())
     }
@@ -104,7 +133,7 @@ pub struct AoMap {
     pub baked: Vec<bool>,
     /// Texels baked (with a centre inside a chart or conservative edge texels).
     pub texels: u64,
-    /// Rays traced.
+    /// Rays traced (`texels × samples` without adaptive sampling, fewer with it).
     pub rays: u64,
     /// AO distance used, world units.
     pub max_distance: f32,
@@ -119,7 +148,7 @@ pub struct AoMap {
 pub struct AoVertices {
     /// AO per vertex of the mesh, 1 = unoccluded.
     pub values: Vec<f32>,
-    /// Rays traced.
+    /// Rays traced (`vertices × samples` without adaptive sampling, fewer with it).
     pub rays: u64,
     /// AO distance used, world units.
     pub max_distance: f32,
@@ -156,12 +185,12 @@ pub fn bake_ao_map(
     let bvh_seconds = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let samples = settings.samples;
-    let tiles: Vec<Vec<(u32, f32)>> = (0..raster.tile_count())
+    let sampling = Sampling { samples: settings.samples, threshold: settings.noise_threshold, distance };
+    let tiles: Vec<Vec<(u32, f32, u32)>> = (0..raster.tile_count())
         .into_par_iter()
         .map(|i| {
             let texels = raster.rasterize_tile(i);
-            let out = shade(&scene, &texels, width, samples, distance);
+            let out = shade(&scene, &texels, width, &sampling);
             let t = raster.tile(i);
             progress(((t.x1 - t.x0) * (t.y1 - t.y0)) as u64);
             out
@@ -172,11 +201,12 @@ pub fn bake_ao_map(
     let t2 = Instant::now();
     let mut image = Image::new(width, height, 1, ColorSpace::Linear, 1.0);
     let mut baked = vec![false; (width * height) as usize];
-    let mut texels = 0u64;
-    for (i, v) in tiles.into_iter().flatten() {
+    let (mut texels, mut rays) = (0u64, 0u64);
+    for (i, v, n) in tiles.into_iter().flatten() {
         image.data[i as usize] = v;
         baked[i as usize] = true;
         texels += 1;
+        rays += n as u64;
     }
     let mut covered = baked.clone();
     dilate(&mut image, &mut covered, settings.dilate);
@@ -185,7 +215,7 @@ pub fn bake_ao_map(
         image,
         baked,
         texels,
-        rays: texels * samples as u64,
+        rays,
         max_distance: distance,
         skipped_triangles: raster.skipped_triangles(),
         timings: AoTimings { bvh_seconds, trace_seconds, dilate_seconds },
@@ -215,27 +245,27 @@ pub fn bake_ao_vertices(
             &computed
         }
     };
-    let samples = settings.samples;
-    let values: Vec<f32> = (0..mesh.positions.len())
+    let sampling = Sampling { samples: settings.samples, threshold: settings.noise_threshold, distance };
+    let (values, rays): (Vec<f32>, Vec<u32>) = (0..mesh.positions.len())
         .into_par_iter()
         .with_min_len(64)
         .map(|v| {
             let n = normals[v].normalize_or_zero();
             let value = if n == Vec3::ZERO {
-                1.0
+                (1.0, 0)
             } else {
                 let origin = scene.offset_origin(mesh.positions[v], n);
-                ao_at(&scene, origin, n, u32::MAX, v as u32, samples, distance)
+                ao_at(&scene, origin, n, u32::MAX, v as u32, &sampling)
             };
             if v % 1024 == 1023 {
                 progress(1024);
             }
             value
         })
-        .collect();
+        .unzip();
     Ok(AoVertices {
         values,
-        rays: mesh.positions.len() as u64 * samples as u64,
+        rays: rays.iter().map(|&n| n as u64).sum(),
         max_distance: distance,
         timings: AoTimings { bvh_seconds, trace_seconds: t1.elapsed().as_secs_f64(), dilate_seconds: 0.0 },
     })
@@ -248,7 +278,17 @@ fn build_scene(mesh: &Mesh, occluders: &[&Mesh]) -> Scene {
     Scene::new(&all)
 }
 
-/// `(texel index, AO)` of each sample, on the widest instruction set this CPU has.
+/// How many rays a texel traces, and how far they reach.
+struct Sampling {
+    /// Rays per texel (the maximum with adaptive sampling).
+    samples: u32,
+    /// [`AoSettings::noise_threshold`]; 0 = fixed sampling.
+    threshold: f32,
+    /// AO distance.
+    distance: f32,
+}
+
+/// `(texel index, AO, rays traced)` of each sample, on the widest instruction set this CPU has.
 ///
 /// The ray kernel (obvhs traversal, inlined here) runs about 17% faster when compiled for
 /// x86-64-v3 (AVX2, FMA, BMI; `../shared/reference/rays/summary.md`). Instead of building the
@@ -256,13 +296,13 @@ fn build_scene(mesh: &Mesh, occluders: &[&Mesh]) -> Scene {
 /// compiled twice and chosen at run time. Both copies compute the same floats: Rust never
 /// contracts `a * b + c` into an FMA on its own, so the output does not depend on the CPU.
 /// Set `KILN_PORTABLE_KERNEL=1` to force the baseline copy (for benchmarks).
-fn shade(scene: &Scene, texels: &[TexelSample], width: u32, samples: u32, distance: f32) -> Vec<(u32, f32)> {
+fn shade(scene: &Scene, texels: &[TexelSample], width: u32, sampling: &Sampling) -> Vec<(u32, f32, u32)> {
     #[cfg(target_arch = "x86_64")]
     if crate::ray::wide_kernel_available() {
         // SAFETY: the CPU supports every feature the function is compiled with (checked above).
-        return unsafe { shade_x86_64_v3(scene, texels, width, samples, distance) };
+        return unsafe { shade_x86_64_v3(scene, texels, width, sampling) };
     }
-    shade_portable(scene, texels, width, samples, distance)
+    shade_portable(scene, texels, width, sampling)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -271,10 +311,9 @@ unsafe fn shade_x86_64_v3(
     scene: &Scene,
     texels: &[TexelSample],
     width: u32,
-    samples: u32,
-    distance: f32,
-) -> Vec<(u32, f32)> {
-    shade_portable(scene, texels, width, samples, distance)
+    sampling: &Sampling,
+) -> Vec<(u32, f32, u32)> {
+    shade_portable(scene, texels, width, sampling)
 }
 
 #[inline(always)]
@@ -282,37 +321,64 @@ fn shade_portable(
     scene: &Scene,
     texels: &[TexelSample],
     width: u32,
-    samples: u32,
-    distance: f32,
-) -> Vec<(u32, f32)> {
-    texels.iter().map(|s| (s.y * width + s.x, texel_ao(scene, s, width, samples, distance))).collect()
+    sampling: &Sampling,
+) -> Vec<(u32, f32, u32)> {
+    texels
+        .iter()
+        .map(|s| {
+            let (ao, rays) = texel_ao(scene, s, width, sampling);
+            (s.y * width + s.x, ao, rays)
+        })
+        .collect()
 }
 
-/// AO of one texel sample.
+/// AO of one texel sample and the rays it took.
 #[inline(always)]
-fn texel_ao(scene: &Scene, s: &TexelSample, width: u32, samples: u32, distance: f32) -> f32 {
+fn texel_ao(scene: &Scene, s: &TexelSample, width: u32, sampling: &Sampling) -> (f32, u32) {
     let n = s.normal;
     let ng = if s.geometric_normal.dot(n) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
     let origin = scene.offset_origin(s.position, ng);
-    ao_at(scene, origin, n, s.triangle, s.y * width + s.x, samples, distance)
+    ao_at(scene, origin, n, s.triangle, s.y * width + s.x, sampling)
 }
 
-/// The cosine-weighted visible fraction at `origin` about unit `n`, from `samples` rays scrambled
-/// by `seed`, skipping triangle `skip`.
+/// The cosine-weighted visible fraction at `origin` about unit `n`, from up to
+/// `sampling.samples` rays scrambled by `seed`, skipping triangle `skip`; and the rays traced.
 #[inline(always)]
-fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, samples: u32, distance: f32) -> f32 {
+fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, sampling: &Sampling) -> (f32, u32) {
     let (t, b) = orthonormal_basis(n);
     let seed = hash(seed);
+    let samples = sampling.samples;
+    let adaptive = sampling.threshold > 0.0;
     let mut visible = 0u32;
-    for i in 0..samples {
-        let (u1, u2) = sobol_owen_2d(i, seed);
-        let local = cosine_hemisphere(u1, u2);
-        let dir = (t * local.x + b * local.y + n * local.z).normalize();
-        if !scene.occluded(origin, dir, distance, skip) {
-            visible += 1;
+    let mut i = 0u32;
+    let mut round_end = if adaptive { ADAPTIVE_MIN_SAMPLES.min(samples) } else { samples };
+    loop {
+        while i < round_end {
+            let (u1, u2) = sobol_owen_2d(i, seed);
+            let local = cosine_hemisphere(u1, u2);
+            let dir = (t * local.x + b * local.y + n * local.z).normalize();
+            if !scene.occluded(origin, dir, sampling.distance, skip) {
+                visible += 1;
+            }
+            i += 1;
         }
+        if i >= samples || converged(visible, i, sampling.threshold) {
+            break;
+        }
+        round_end = i.saturating_mul(2).min(samples);
     }
-    visible as f32 / samples as f32
+    (visible as f32 / i as f32, i)
+}
+
+/// Whether a texel with `visible` of `n` rays unoccluded has an estimated RMS error
+/// `sqrt(q (1 − q)) · n^(−3/4)`, `q = (visible + ½) / (n + 1)`, of at most `threshold`. Computed
+/// with correctly rounded operations only (no `powf`), so every CPU decides alike.
+#[inline]
+pub fn converged(visible: u32, n: u32, threshold: f32) -> bool {
+    let n = n as f64;
+    let q = (visible as f64 + 0.5) / (n + 1.0);
+    let t = threshold as f64;
+    q * (1.0 - q) <= t * t * n * n.sqrt()
 }
 
 /// The rays the baker traces for texel sample `s` of a `width`-wide map: `(origin, unit
@@ -445,6 +511,29 @@ mod tests {
             .sum::<f32>()
             / n as f32;
         assert!((mean - 2.0 / 3.0).abs() < 1e-3, "{mean}");
+    }
+
+    #[test]
+    fn unanimous_texels_stop_only_after_many_rays() {
+        // Every ray unoccluded (or every ray occluded) so far: the ½ prior keeps the texel going.
+        let first_stop = |t: f32, all_visible: bool| {
+            let mut n = ADAPTIVE_MIN_SAMPLES;
+            while !converged(if all_visible { n } else { 0 }, n, t) {
+                n *= 2;
+            }
+            n
+        };
+        for all_visible in [true, false] {
+            assert_eq!(first_stop(DEFAULT_NOISE_THRESHOLD, all_visible), 128);
+            assert_eq!(first_stop(0.004, all_visible), 64);
+            assert_eq!(first_stop(0.0005, all_visible), 512);
+        }
+        // A half-occluded texel at the default threshold needs more than 1024 rays.
+        assert!(!converged(512, 1024, DEFAULT_NOISE_THRESHOLD));
+        assert!(converged(1024, 2048, DEFAULT_NOISE_THRESHOLD));
+        // Fewer occluded rays, earlier stop: 1 of 256 occluded stops, 16 of 256 does not.
+        assert!(converged(255, 256, DEFAULT_NOISE_THRESHOLD));
+        assert!(!converged(240, 256, DEFAULT_NOISE_THRESHOLD));
     }
 
     #[test]

@@ -36,7 +36,7 @@ fn quad(centre: Vec3, u: Vec3, v: Vec3, n: u32) -> Mesh {
 }
 
 fn settings(samples: u32, d: f32) -> AoSettings {
-    AoSettings { samples, max_distance: Some(d), dilate: 0 }
+    AoSettings { samples, max_distance: Some(d), dilate: 0, noise_threshold: 0.0 }
 }
 
 fn baked_values(ao: &kiln_bake::ao::AoMap) -> Vec<f32> {
@@ -170,7 +170,7 @@ fn identical_on_one_and_two_threads() {
                 &[&wall],
                 64,
                 64,
-                &AoSettings { samples: 32, max_distance: Some(1.0), dilate: 4 },
+                &AoSettings { samples: 32, max_distance: Some(1.0), dilate: 4, noise_threshold: 0.0 },
                 &|_| {},
             )
             .unwrap()

@@ -290,6 +290,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
                 samples: ao.samples,
                 max_distance: ao.max_distance,
                 dilate: ao.dilate,
+                noise_threshold: ao.noise_threshold,
             };
             let occ: Vec<&Mesh> = occluders.iter().collect();
             let res = ao.resolution;

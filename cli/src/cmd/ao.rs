@@ -28,9 +28,13 @@ pub struct Args {
     /// PNG bits per channel (EXR is always 32-bit float).
     #[arg(long, default_value_t = 16, value_parser = parse_bits)]
     pub bits: u8,
-    /// Rays per texel (or vertex).
+    /// Rays per texel (or vertex); the maximum with adaptive sampling.
     #[arg(long, default_value_t = 256)]
     pub samples: u32,
+    /// Adaptive sampling: a texel stops once its estimated RMS error (AO units) is at most this;
+    /// `0` traces `--samples` rays everywhere.
+    #[arg(long, default_value_t = kiln_bake::ao::DEFAULT_NOISE_THRESHOLD)]
+    pub noise_threshold: f32,
     /// AO distance in world units: farther hits do not occlude (default: a quarter of the mesh's
     /// bounding-box diagonal).
     #[arg(long)]
@@ -64,11 +68,15 @@ struct Report {
     mode: &'static str,
     resolution: Option<u32>,
     samples: u32,
+    /// Adaptive sampling's threshold (0 = off).
+    noise_threshold: f32,
     max_distance: f32,
     occluders: Vec<String>,
     triangles: u64,
     texels: u64,
     rays: u64,
+    /// Rays per baked texel (or vertex), on average: `samples` without adaptive sampling.
+    mean_rays_per_texel: f64,
     /// BVH build + rasterization + rays + dilation: what Blender's bake operator time covers.
     bake_seconds: f64,
     bvh_seconds: f64,
@@ -99,6 +107,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
             return Err(CliError::Usage(format!("--max-distance: must be positive (got {d})")));
         }
     }
+    let t = args.noise_threshold;
+    if !(t.is_finite() && (0.0..1.0).contains(&t)) {
+        return Err(CliError::Usage(format!("--noise-threshold: must be in [0, 1) (got {t})")));
+    }
     let max_memory = memory::limit(args.max_memory.as_deref())?;
     let ext = args.output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match (args.per_vertex, ext.as_str()) {
@@ -119,7 +131,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let occluders: Vec<Mesh> = args.occluders.iter().map(|p| read_mesh(p)).collect::<Result<_, _>>()?;
     let occluder_refs: Vec<&Mesh> = occluders.iter().collect();
     let triangles = (mesh.indices.len() + occluders.iter().map(|m| m.indices.len()).sum::<usize>()) as u64;
-    let settings = AoSettings { samples: args.samples, max_distance: args.max_distance, dilate: args.dilate };
+    let settings = AoSettings {
+        samples: args.samples,
+        max_distance: args.max_distance,
+        dilate: args.dilate,
+        noise_threshold: args.noise_threshold,
+    };
 
     let report = if args.per_vertex {
         let need = memory::ao_vertices(&mesh, &occluders);
@@ -136,6 +153,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             max_distance: ao.max_distance,
             texels: 0,
             rays: ao.rays,
+            mean_rays_per_texel: ao.rays as f64 / ao.values.len().max(1) as f64,
             bake_seconds: ao.timings.bake_seconds(),
             bvh_seconds: ao.timings.bvh_seconds,
             trace_seconds: ao.timings.trace_seconds,
@@ -175,6 +193,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             max_distance: ao.max_distance,
             texels: ao.texels,
             rays: ao.rays,
+            mean_rays_per_texel: ao.rays as f64 / ao.texels.max(1) as f64,
             bake_seconds: ao.timings.bake_seconds(),
             bvh_seconds: ao.timings.bvh_seconds,
             trace_seconds: ao.timings.trace_seconds,
@@ -215,11 +234,13 @@ fn report_base(args: &Args, triangles: u64) -> Report {
         mode: "",
         resolution: None,
         samples: args.samples,
+        noise_threshold: args.noise_threshold,
         max_distance: 0.0,
         occluders: args.occluders.iter().map(|p| p.display().to_string()).collect(),
         triangles,
         texels: 0,
         rays: 0,
+        mean_rays_per_texel: 0.0,
         bake_seconds: 0.0,
         bvh_seconds: 0.0,
         trace_seconds: 0.0,

@@ -346,6 +346,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
     let ao = m.ao.filter(|l| l.enabled != Some(false)).map(|l| AoMap {
         resolution: l.resolution.unwrap_or(map_res),
         samples: l.samples.unwrap_or(256),
+        noise_threshold: l.noise_threshold.unwrap_or(kiln_bake::ao::DEFAULT_NOISE_THRESHOLD),
         max_distance: l.max_distance,
         dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
         encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc4, false),

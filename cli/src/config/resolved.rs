@@ -79,8 +79,10 @@ pub struct Maps {
 pub struct AoMap {
     /// Size in texels.
     pub resolution: u32,
-    /// Rays per texel.
+    /// Rays per texel (the maximum with adaptive sampling).
     pub samples: u32,
+    /// Adaptive sampling's threshold (0 = off).
+    pub noise_threshold: f32,
     /// Occlusion distance (None: the baker's default from the bounds).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_distance: Option<f32>,

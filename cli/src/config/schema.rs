@@ -109,6 +109,10 @@ pub struct AoLayer {
     /// Occlusion distance in world units (default: the baker's fraction of the bounding box).
     #[serde(deserialize_with = "positive_f32", default)]
     pub max_distance: Option<f32>,
+    /// Adaptive sampling: a texel stops once its estimated RMS error is at most this (0 = off;
+    /// default: the baker's).
+    #[serde(deserialize_with = "noise_threshold", default)]
+    pub noise_threshold: Option<f32>,
     /// Texels of dilation into the padding.
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
@@ -455,6 +459,10 @@ fn padding<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
 
 fn samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
     checked(d, |v: &u32| (1..=65536).contains(v), "1 to 65536 rays per texel")
+}
+
+fn noise_threshold<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    checked(d, |v: &f32| v.is_finite() && (0.0..1.0).contains(v), "0 (off) or an RMS error below 1")
 }
 
 fn samples_per_texel<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
