@@ -13,10 +13,12 @@
 //!    (`x − lo ≥ c_j` ⇔ `x` is at least as near entry `j` as entry `j − 1`).
 //! 3. [`Fit::Refit`] only: the least-squares endpoints for those positions, rounded to
 //!    integers and clamped to 0..=255, replace `lo`, `hi` when they still satisfy `lo < hi`;
-//!    the positions are then taken again against the new endpoints.
+//!    the positions are kept (for them the new endpoints are optimal, so the error only
+//!    shrinks, up to the rounding of the endpoints).
 //!
 //! Step 1–2 alone is what ISPC's and libsquish's BC4 encoders do (the same PSNR); the refit
-//! adds 0.7–1.0 dB on the fixture images (BENCHMARKS.md). Two-value blocks stay exact (their
+//! adds 0.6–0.9 dB on the fixture images (BENCHMARKS.md; taking the positions again after it
+//! would add ~0.15 dB more for about a third more time). Two-value blocks stay exact (their
 //! min/max are the values and the refit reproduces them), as do constant blocks.
 //!
 //! [`encode_row`] encodes a whole block row, two blocks per 256-bit register on CPUs with AVX2
@@ -34,8 +36,8 @@ pub enum Fit {
 }
 
 /// The index of position `p` (0 = `lo` … 7 = `hi`) in the 8-entry mode with `a0 = hi`,
-/// `a1 = lo`, at entry `p + 1` (entry 0 unused): position 7 → 0, 0 → 1, 1..=6 → 8 − p.
-const INDEX_OF_POSITION: [u8; 16] = [0, 1, 7, 6, 5, 4, 3, 2, 0, 0, 0, 0, 0, 0, 0, 0];
+/// `a1 = lo`: position 7 → 0, 0 → 1, 1..=6 → 8 − p.
+const INDEX_OF_POSITION: [u8; 16] = [1, 7, 6, 5, 4, 3, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0];
 
 /// `c_j = ceil((2j − 1)·r / 14)` for `j = 1..=7`, as `((2j − 1)·r + 13)·4682 >> 16` (exact
 /// for every `r` ≤ 255: see the tests).
@@ -57,7 +59,7 @@ fn positions(v: &[u8; 16], lo: u8, hi: u8) -> [u8; 16] {
 /// The least-squares endpoints for positions `p` (weight `p / 7` of `hi`), rounded to nearest
 /// (ties to even) and clamped to 0..=255; `None` when the positions are all equal or the
 /// rounded endpoints are not `lo < hi`. The products are exact in `i32`; the two divisions
-/// are `f32` as in the SIMD kernel.
+/// are one `f32` reciprocal and two products, as in the SIMD kernel.
 fn refit(v: &[u8; 16], p: &[u8; 16]) -> Option<(u8, u8)> {
     let (mut s1, mut s2, mut sx, mut sxw) = (0i32, 0i32, 0i32, 0i32);
     for (&x, &w) in v.iter().zip(p) {
@@ -77,7 +79,8 @@ fn refit(v: &[u8; 16], p: &[u8; 16]) -> Option<(u8, u8)> {
     if det == 0 {
         return None;
     }
-    let solve = |n: i32| ((n as f32) / (det as f32)).clamp(0.0, 255.0).round_ties_even() as i32;
+    let inv = 1.0 / det as f32;
+    let solve = |n: i32| (n as f32 * inv).clamp(0.0, 255.0).round_ties_even() as i32;
     let lo = solve(7 * (x * b - y * c));
     let hi = solve(7 * (y * a - x * c));
     (lo < hi).then_some((lo as u8, hi as u8))
@@ -88,7 +91,7 @@ fn refit(v: &[u8; 16], p: &[u8; 16]) -> Option<(u8, u8)> {
 fn block(lo: u8, hi: u8, p: &[u8; 16]) -> [u8; 8] {
     let mut bits = 0u64;
     for (t, &p) in p.iter().enumerate() {
-        bits |= (INDEX_OF_POSITION[p as usize + 1] as u64) << (3 * t);
+        bits |= (INDEX_OF_POSITION[p as usize] as u64) << (3 * t);
     }
     let b = bits.to_le_bytes();
     [hi, lo, b[0], b[1], b[2], b[3], b[4], b[5]]
@@ -98,11 +101,10 @@ fn block(lo: u8, hi: u8, p: &[u8; 16]) -> [u8; 8] {
 /// portable code, bit-identical to the AVX2 kernel.
 pub fn encode_values(v: &[u8; 16], fit: Fit) -> [u8; 8] {
     let (mut lo, mut hi) = v.iter().fold((255u8, 0u8), |(a, b), &x| (a.min(x), b.max(x)));
-    let mut p = positions(v, lo, hi);
+    let p = positions(v, lo, hi);
     if fit == Fit::Refit {
         if let Some((l, h)) = refit(v, &p) {
             (lo, hi) = (l, h);
-            p = positions(v, lo, hi);
         }
     }
     block(lo, hi, &p)
@@ -199,107 +201,162 @@ mod avx2 {
         (lo, hi)
     }
 
-    /// Per byte: position + 1 (1..=8) of the value against its lane's `lo..=hi` (broadcast).
+    /// Per byte: the position 0..=7 of the value against its lane's `lo..=hi` (broadcast;
+    /// the values lie in that range).
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn positions(v: __m256i, lo: __m256i, hi: __m256i) -> __m256i {
         let bias = _mm256_set1_epi8(-128);
-        let x = _mm256_min_epu8(_mm256_max_epu8(v, lo), hi);
-        let u = _mm256_xor_si256(_mm256_sub_epi8(x, lo), bias);
+        let u = _mm256_xor_si256(_mm256_sub_epi8(v, lo), bias);
         // c_j = ((2j − 1)·r + 13)·4682 >> 16 in words 0..7 (word 7 unused), then as bytes.
         let r = _mm256_unpacklo_epi8(_mm256_sub_epi8(hi, lo), _mm256_setzero_si256());
         let odd = _mm256_setr_epi16(1, 3, 5, 7, 9, 11, 13, 15, 1, 3, 5, 7, 9, 11, 13, 15);
         let c = _mm256_add_epi16(_mm256_mullo_epi16(r, odd), _mm256_set1_epi16(13));
         let c = _mm256_mulhi_epu16(c, _mm256_set1_epi16(4682));
         let c = _mm256_xor_si256(_mm256_packus_epi16(c, c), bias);
-        // 8 − #{j : c_j > x − lo} (signed compares of the biased bytes = unsigned compares).
-        let mut acc = _mm256_set1_epi8(8);
-        macro_rules! step {
-            ($j:literal) => {
-                let t = _mm256_shuffle_epi8(c, _mm256_set1_epi8($j));
-                acc = _mm256_add_epi8(acc, _mm256_cmpgt_epi8(t, u));
+        // #{j : c_j ≤ x − lo} by binary search over the increasing thresholds (byte j − 1 of
+        // `c` is c_j): c_4, then c_{p+2}, then c_{p+1} (signed compares of the biased bytes =
+        // unsigned compares).
+        macro_rules! below {
+            ($t:expr) => {
+                _mm256_cmpgt_epi8($t, u)
             };
         }
-        step!(0);
-        step!(1);
-        step!(2);
-        step!(3);
-        step!(4);
-        step!(5);
-        step!(6);
-        acc
+        let p = _mm256_andnot_si256(below!(_mm256_shuffle_epi8(c, _mm256_set1_epi8(3))), _mm256_set1_epi8(4));
+        let t = _mm256_shuffle_epi8(c, _mm256_add_epi8(p, _mm256_set1_epi8(1)));
+        let p = _mm256_add_epi8(p, _mm256_andnot_si256(below!(t), _mm256_set1_epi8(2)));
+        let t = _mm256_shuffle_epi8(c, p);
+        _mm256_add_epi8(p, _mm256_andnot_si256(below!(t), _mm256_set1_epi8(1)))
     }
 
-    /// Per lane: the least-squares endpoints for positions `acc − 1`, or `lo`, `hi` unchanged
-    /// where the refit fails (see `super::refit`, which this computes in the same arithmetic).
+    /// Per lane: the sums Σw, Σw², Σx, Σwx (dwords 0..3) of the positions `w` and values `x`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn refit(v: __m256i, acc: __m256i, lo: __m256i, hi: __m256i) -> (__m256i, __m256i) {
+    unsafe fn sums(v: __m256i, w: __m256i) -> __m256i {
         let zero = _mm256_setzero_si256();
-        let w = _mm256_sub_epi8(acc, _mm256_set1_epi8(1));
         let squares = _mm256_setr_epi8(
             0, 1, 4, 9, 16, 25, 36, 49, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 4, 9, 16, 25, 36, 49, 0, 0, 0, 0, 0, 0,
             0, 0,
         );
+        // Partial sums of 8 bytes (< 2^15) per qword: packed to dwords [Σw, Σw, Σw², Σw²].
         let s1 = _mm256_sad_epu8(w, zero);
         let s2 = _mm256_sad_epu8(_mm256_shuffle_epi8(squares, w), zero);
-        let sx = _mm256_sad_epu8(v, zero);
+        let a = _mm256_packs_epi32(s1, s2);
+        let sx = _mm256_shuffle_epi32::<0b10_00_10_00>(_mm256_sad_epu8(v, zero));
         let sxw = _mm256_madd_epi16(_mm256_maddubs_epi16(v, w), _mm256_set1_epi16(1));
-        // Lane sums: dword 0 = Σw, 1 = Σw²; Σx in dword 0; Σwx everywhere.
-        let t = _mm256_or_si256(s1, _mm256_slli_epi64::<32>(s2));
-        let t = _mm256_add_epi32(t, _mm256_shuffle_epi32::<0b01_00_11_10>(t));
-        let sx = _mm256_add_epi32(sx, _mm256_shuffle_epi32::<0b01_00_11_10>(sx));
-        let sxw = _mm256_add_epi32(sxw, _mm256_shuffle_epi32::<0b01_00_11_10>(sxw));
-        let sxw = _mm256_add_epi32(sxw, _mm256_shuffle_epi32::<0b10_11_00_01>(sxw));
-        let s1 = _mm256_shuffle_epi32::<0>(t);
-        let s2 = _mm256_shuffle_epi32::<0b01_01_01_01>(t);
-        let sx = _mm256_shuffle_epi32::<0>(sx);
+        let b = _mm256_blend_epi32::<0b1100_1100>(sx, _mm256_hadd_epi32(sxw, sxw));
+        _mm256_hadd_epi32(a, b)
+    }
+
+    /// The least-squares endpoints of eight blocks at once (see `super::refit`, which computes
+    /// the same in the same arithmetic): `p[i]` holds the sums of pair `i` (see [`sums`]);
+    /// returns, per pair, the new `lo`, `hi` broadcast per lane, or the old where the refit fails.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn refit(p: &[__m256i; 4], lo: &mut [__m256i; 4], hi: &mut [__m256i; 4]) {
+        // Transpose: dword i of a lane = the block of pair i in that lane.
+        let t0 = _mm256_unpacklo_epi32(p[0], p[1]);
+        let t1 = _mm256_unpacklo_epi32(p[2], p[3]);
+        let t2 = _mm256_unpackhi_epi32(p[0], p[1]);
+        let t3 = _mm256_unpackhi_epi32(p[2], p[3]);
+        let s1 = _mm256_unpacklo_epi64(t0, t1);
+        let s2 = _mm256_unpackhi_epi64(t0, t1);
+        let sx = _mm256_unpacklo_epi64(t2, t3);
+        let sxw = _mm256_unpackhi_epi64(t2, t3);
+        let k7 = _mm256_set1_epi32(7);
         let a = _mm256_add_epi32(
             _mm256_sub_epi32(_mm256_set1_epi32(784), _mm256_mullo_epi32(s1, _mm256_set1_epi32(14))),
             s2,
         );
         let b = s2;
-        let c = _mm256_sub_epi32(_mm256_mullo_epi32(s1, _mm256_set1_epi32(7)), s2);
-        let x = _mm256_sub_epi32(_mm256_mullo_epi32(sx, _mm256_set1_epi32(7)), sxw);
+        let c = _mm256_sub_epi32(_mm256_mullo_epi32(s1, k7), s2);
+        let x = _mm256_sub_epi32(_mm256_mullo_epi32(sx, k7), sxw);
         let y = sxw;
-        // dword 0: 7(XB − YC) (lo), dword 1: 7(YA − XC) (hi).
-        let xy = _mm256_blend_epi32::<0b1010_1010>(x, y);
-        let ba = _mm256_blend_epi32::<0b1010_1010>(b, a);
-        let yx = _mm256_blend_epi32::<0b1010_1010>(y, x);
-        let num = _mm256_sub_epi32(_mm256_mullo_epi32(xy, ba), _mm256_mullo_epi32(yx, c));
-        let num = _mm256_mullo_epi32(num, _mm256_set1_epi32(7));
         let det = _mm256_sub_epi32(_mm256_mullo_epi32(a, b), _mm256_mullo_epi32(c, c));
-        let q = _mm256_div_ps(_mm256_cvtepi32_ps(num), _mm256_cvtepi32_ps(det));
-        let q = _mm256_min_ps(_mm256_max_ps(q, _mm256_setzero_ps()), _mm256_set1_ps(255.0));
-        let q = _mm256_cvtps_epi32(q);
-        let (l, h) = (_mm256_shuffle_epi32::<0>(q), _mm256_shuffle_epi32::<0b01_01_01_01>(q));
-        let ok = _mm256_andnot_si256(_mm256_cmpeq_epi32(det, zero), _mm256_cmpgt_epi32(h, l));
-        let l = _mm256_shuffle_epi8(q, zero);
-        let h = _mm256_shuffle_epi8(q, _mm256_set1_epi8(4));
-        (_mm256_blendv_epi8(lo, l, ok), _mm256_blendv_epi8(hi, h, ok))
+        let nl = _mm256_mullo_epi32(_mm256_sub_epi32(_mm256_mullo_epi32(x, b), _mm256_mullo_epi32(y, c)), k7);
+        let nh = _mm256_mullo_epi32(_mm256_sub_epi32(_mm256_mullo_epi32(y, a), _mm256_mullo_epi32(x, c)), k7);
+        let inv = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_cvtepi32_ps(det));
+        macro_rules! solve {
+            ($n:expr) => {{
+                let q = _mm256_mul_ps(_mm256_cvtepi32_ps($n), inv);
+                _mm256_cvtps_epi32(_mm256_min_ps(
+                    _mm256_max_ps(q, _mm256_setzero_ps()),
+                    _mm256_set1_ps(255.0),
+                ))
+            }};
+        }
+        let (l, h) = (solve!(nl), solve!(nh));
+        let ok =
+            _mm256_andnot_si256(_mm256_cmpeq_epi32(det, _mm256_setzero_si256()), _mm256_cmpgt_epi32(h, l));
+        // The old endpoints in the same layout (dword i from pair i; each byte of it holds the
+        // value), the new ones where the refit succeeded, broadcast back per pair.
+        macro_rules! gathered {
+            ($e:expr) => {{
+                let t = _mm256_blend_epi32::<0b0010_0010>($e[0], $e[1]);
+                let t = _mm256_blend_epi32::<0b0100_0100>(t, $e[2]);
+                _mm256_blend_epi32::<0b1000_1000>(t, $e[3])
+            }};
+        }
+        let l = _mm256_blendv_epi8(gathered!(lo), l, ok);
+        let h = _mm256_blendv_epi8(gathered!(hi), h, ok);
+        for i in 0..4 {
+            let at = _mm256_set1_epi8(4 * i as i8);
+            lo[i] = _mm256_shuffle_epi8(l, at);
+            hi[i] = _mm256_shuffle_epi8(h, at);
+        }
     }
 
-    /// The two blocks (low and high 8 bytes) of the values of each lane of `v`.
+    /// The blocks of two pairs `a`, `b` (`lo`, `hi` broadcast per lane, positions per byte) as
+    /// one register: blocks a.0, a.1, b.0, b.1 (8 bytes each, in that order).
     #[inline]
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn encode_pair(v: __m256i, refit_endpoints: bool) -> __m128i {
-        let (mut lo, mut hi) = min_max(v);
-        let mut acc = positions(v, lo, hi);
-        if refit_endpoints {
-            (lo, hi) = refit(v, acc, lo, hi);
-            acc = positions(v, lo, hi);
-        }
+    unsafe fn pack(a: (__m256i, __m256i, __m256i), b: (__m256i, __m256i, __m256i)) -> __m256i {
         let lut = _mm256_broadcastsi128_si256(_mm_loadu_si128(INDEX_OF_POSITION.as_ptr().cast()));
-        let idx = _mm256_shuffle_epi8(lut, acc);
-        // 3-bit indices → 6 bits per word → 12 per dword → 24 per qword → 48 per lane.
-        let m = _mm256_maddubs_epi16(idx, _mm256_set1_epi16(0x0801));
-        let m = _mm256_madd_epi16(m, _mm256_set1_epi32(0x0040_0001));
-        let q =
-            _mm256_and_si256(_mm256_or_si256(m, _mm256_srli_epi64::<20>(m)), _mm256_set1_epi64x(0xFF_FFFF));
-        let bits = _mm256_or_si256(q, _mm256_slli_epi64::<24>(_mm256_bsrli_epi128::<8>(q)));
-        let ends = _mm256_and_si256(_mm256_unpacklo_epi8(hi, lo), _mm256_set1_epi64x(0xFFFF));
+        // 3-bit indices → 6 bits per word → 12 per dword (each pair) → 24 per dword (both pairs
+        // in one register) → 48 per qword.
+        macro_rules! twelve {
+            ($p:expr) => {{
+                let m = _mm256_maddubs_epi16(_mm256_shuffle_epi8(lut, $p), _mm256_set1_epi16(0x0801));
+                _mm256_madd_epi16(m, _mm256_set1_epi32(0x0040_0001))
+            }};
+        }
+        let m = _mm256_packus_epi32(twelve!(a.2), twelve!(b.2));
+        let q = _mm256_madd_epi16(m, _mm256_set1_epi32(0x1000_0001));
+        let bits = _mm256_or_si256(
+            _mm256_and_si256(q, _mm256_set1_epi64x(0xFF_FFFF)),
+            _mm256_slli_epi64::<24>(_mm256_srli_epi64::<32>(q)),
+        );
+        let ends =
+            _mm256_blend_epi32::<0b1100_1100>(_mm256_unpacklo_epi8(a.1, a.0), _mm256_unpacklo_epi8(b.1, b.0));
+        let ends = _mm256_and_si256(ends, _mm256_set1_epi64x(0xFFFF));
         let blk = _mm256_or_si256(_mm256_slli_epi64::<16>(bits), ends);
-        _mm256_castsi256_si128(_mm256_permute4x64_epi64::<0b00_00_10_00>(blk))
+        _mm256_permute4x64_epi64::<0b11_01_10_00>(blk)
+    }
+
+    /// Eight blocks: the two blocks of each register `v[i]` (one per lane) → blocks `2i`,
+    /// `2i + 1` of the result (8 bytes each, four per register). The four pairs go through each
+    /// step together (independent work for the out-of-order core, and one refit solve for all
+    /// eight).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn encode_group(v: &[__m256i; 4], refit_endpoints: bool) -> [__m256i; 2] {
+        let zero = _mm256_setzero_si256();
+        let (mut lo, mut hi, mut acc) = ([zero; 4], [zero; 4], [zero; 4]);
+        for i in 0..4 {
+            (lo[i], hi[i]) = min_max(v[i]);
+            acc[i] = positions(v[i], lo[i], hi[i]);
+        }
+        if refit_endpoints {
+            let mut p = [zero; 4];
+            for i in 0..4 {
+                p[i] = sums(v[i], acc[i]);
+            }
+            refit(&p, &mut lo, &mut hi);
+        }
+        [
+            pack((lo[0], hi[0], acc[0]), (lo[1], hi[1], acc[1])),
+            pack((lo[2], hi[2], acc[2]), (lo[3], hi[3], acc[3])),
+        ]
     }
 
     /// Shuffle masks taking channel `channel` of texel row `ty`'s 4 RGBA texels to bytes
@@ -307,40 +364,52 @@ mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn row_masks(channel: usize) -> [__m256i; 4] {
-        std::array::from_fn(|ty| {
-            let m: [u8; 16] =
-                std::array::from_fn(|i| if i / 4 == ty { (4 * (i % 4) + channel) as u8 } else { 0x80 });
-            _mm256_broadcastsi128_si256(_mm_loadu_si128(m.as_ptr().cast()))
-        })
+        let mut masks = [_mm256_setzero_si256(); 4];
+        for (ty, mask) in masks.iter_mut().enumerate() {
+            let mut m = [0x80u8; 16];
+            for i in 0..4 {
+                m[4 * ty + i] = (4 * i + channel) as u8;
+            }
+            *mask = _mm256_broadcastsi128_si256(_mm_loadu_si128(m.as_ptr().cast()));
+        }
+        masks
     }
 
-    /// One register of two blocks' values: channel bytes of 8 texels from each of 4 rows
-    /// (`src[ty]` starts at the pair's first texel and holds at least 32 bytes).
+    /// One register of two blocks' values: the channel bytes of 8 RGBA texels from each of 4
+    /// rows, starting at `src[ty]`.
+    ///
+    /// # Safety
+    /// AVX2, and 32 readable bytes at each `src[ty]`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn gather(src: [&[u8]; 4], masks: &[__m256i; 4]) -> __m256i {
+    unsafe fn gather(src: [*const u8; 4], masks: &[__m256i; 4]) -> __m256i {
         let mut v = _mm256_setzero_si256();
         for ty in 0..4 {
-            assert!(src[ty].len() >= 32);
-            let r = _mm256_loadu_si256(src[ty].as_ptr().cast());
+            let r = _mm256_loadu_si256(src[ty].cast());
             v = _mm256_or_si256(v, _mm256_shuffle_epi8(r, masks[ty]));
         }
         v
     }
 
-    /// Writes the pair's first block to block `bx`, the second to `bx + 1` if `both`.
+    /// Writes the first `n` (1..=4) of the register's four blocks to blocks `bx..bx + n`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn store(out: &mut [u8], stride: usize, offset: usize, bx: usize, pair: __m128i, both: bool) {
-        let a = _mm_cvtsi128_si64(pair) as u64;
-        out[bx * stride + offset..][..8].copy_from_slice(&a.to_le_bytes());
-        if both {
-            let b = _mm_extract_epi64::<1>(pair) as u64;
-            out[(bx + 1) * stride + offset..][..8].copy_from_slice(&b.to_le_bytes());
+    unsafe fn store(out: &mut [u8], stride: usize, offset: usize, bx: usize, blocks: __m256i, n: usize) {
+        if n == 4 && stride == 8 {
+            let dst = &mut out[bx * 8..bx * 8 + 32];
+            _mm256_storeu_si256(dst.as_mut_ptr().cast(), blocks);
+            return;
+        }
+        let mut b = [0u8; 32];
+        _mm256_storeu_si256(b.as_mut_ptr().cast(), blocks);
+        for k in 0..n {
+            out[(bx + k) * stride + offset..][..8].copy_from_slice(&b[k * 8..k * 8 + 8]);
         }
     }
 
-    /// See `super::encode_row`.
+    /// See `super::encode_row`: groups of 8 blocks (32 texel columns); in the last group, pairs
+    /// that reach past the right edge are read from a buffer with the last column replicated,
+    /// and pairs past the last block repeat the group's first (and are not stored).
     #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn encode_row(
@@ -356,53 +425,76 @@ mod avx2 {
     ) {
         let bw = w.div_ceil(4);
         let masks = row_masks(channel);
-        let rows: [&[u8]; 4] = std::array::from_fn(|ty| {
+        let mut rows = [rgba.as_ptr(); 4];
+        for (ty, row) in rows.iter_mut().enumerate() {
             let y = (by * 4 + ty).min(h - 1);
-            &rgba[y * w * 4..(y + 1) * w * 4]
-        });
-        // Pairs of blocks whose 8 texel columns are all inside the image.
-        let full = w / 8;
-        for k in 0..full {
-            let x = k * 32;
-            let v = gather(rows.map(|r| &r[x..x + 32]), &masks);
-            store(out, stride, offset, 2 * k, encode_pair(v, refit_endpoints), true);
+            *row = rgba[y * w * 4..(y + 1) * w * 4].as_ptr();
         }
-        // The rest (1 or 2 blocks, the last column replicated) through a buffer.
-        let bx = 2 * full;
-        if bx < bw {
-            let mut buf = [[0u8; 32]; 4];
-            for (ty, row) in buf.iter_mut().enumerate() {
-                for t in 0..8 {
-                    let x = (bx * 4 + t).min(w - 1);
-                    row[t * 4..t * 4 + 4].copy_from_slice(&rows[ty][x * 4..x * 4 + 4]);
+        let mut buf = [[0u8; 32]; 4];
+        let zero = _mm256_setzero_si256();
+        // Whole groups: 32 texel columns inside the image.
+        let whole = w / 32;
+        for g in 0..whole {
+            // SAFETY: texels 32g .. 32g + 32 of each row are inside the image.
+            let at = |i: usize| rows.map(|r| r.add(g * 128 + i * 32));
+            let v =
+                [gather(at(0), &masks), gather(at(1), &masks), gather(at(2), &masks), gather(at(3), &masks)];
+            let r = encode_group(&v, refit_endpoints);
+            store(out, stride, offset, g * 8, r[0], 4);
+            store(out, stride, offset, g * 8 + 4, r[1], 4);
+        }
+        for g in whole..bw.div_ceil(8) {
+            let mut v = [zero; 4];
+            for i in 0..4 {
+                let bx = g * 8 + 2 * i;
+                if bx >= bw {
+                    v[i] = v[0];
+                } else if bx * 4 + 8 <= w {
+                    // SAFETY: texels bx·4 .. bx·4 + 8 of each row are inside the image.
+                    v[i] = gather(rows.map(|r| r.add(bx * 16)), &masks);
+                } else {
+                    for (ty, b) in buf.iter_mut().enumerate() {
+                        for t in 0..8 {
+                            let x = (bx * 4 + t).min(w - 1);
+                            std::ptr::copy_nonoverlapping(rows[ty].add(x * 4), b[t * 4..].as_mut_ptr(), 4);
+                        }
+                    }
+                    v[i] = gather([0, 1, 2, 3].map(|ty| buf[ty].as_ptr()), &masks);
                 }
             }
-            let v = gather(std::array::from_fn(|ty| &buf[ty][..]), &masks);
-            store(out, stride, offset, bx, encode_pair(v, refit_endpoints), bx + 1 < bw);
+            let r = encode_group(&v, refit_endpoints);
+            for (j, &r) in r.iter().enumerate() {
+                let bx = g * 8 + 4 * j;
+                if bx < bw {
+                    store(out, stride, offset, bx, r, (bw - bx).min(4));
+                }
+            }
         }
     }
 
-    /// The kernel on arbitrary value blocks (two at a time), for the tests.
+    /// The kernel on arbitrary value blocks (eight at a time), for the tests.
     #[cfg(test)]
     pub(super) fn encode_blocks(blocks: &[[u8; 16]], refit_endpoints: bool) -> Vec<[u8; 8]> {
         assert!(super::avx2_available());
         let mut out = Vec::new();
-        for pair in blocks.chunks(2) {
-            let b = pair.get(1).unwrap_or(&pair[0]);
-            // SAFETY: AVX2 checked above.
-            let r = unsafe {
-                let v = _mm256_setr_m128i(
-                    _mm_loadu_si128(pair[0].as_ptr().cast()),
-                    _mm_loadu_si128(b.as_ptr().cast()),
-                );
-                encode_pair(v, refit_endpoints)
-            };
-            let mut bytes = [0u8; 16];
-            // SAFETY: 16 bytes to a 16-byte buffer.
-            unsafe { _mm_storeu_si128(bytes.as_mut_ptr().cast(), r) };
-            out.push(bytes[..8].try_into().unwrap());
-            if pair.len() == 2 {
-                out.push(bytes[8..].try_into().unwrap());
+        for group in blocks.chunks(8) {
+            let at = |k: usize| group.get(k).unwrap_or(&group[0]);
+            let mut bytes = [0u8; 64];
+            // SAFETY: AVX2 checked above; 16-byte loads of 16-byte arrays, 32-byte stores to 64 bytes.
+            unsafe {
+                let mut v = [_mm256_setzero_si256(); 4];
+                for (i, v) in v.iter_mut().enumerate() {
+                    *v = _mm256_setr_m128i(
+                        _mm_loadu_si128(at(2 * i).as_ptr().cast()),
+                        _mm_loadu_si128(at(2 * i + 1).as_ptr().cast()),
+                    );
+                }
+                let r = encode_group(&v, refit_endpoints);
+                _mm256_storeu_si256(bytes.as_mut_ptr().cast(), r[0]);
+                _mm256_storeu_si256(bytes[32..].as_mut_ptr().cast(), r[1]);
+            }
+            for k in 0..group.len() {
+                out.push(bytes[k * 8..k * 8 + 8].try_into().unwrap());
             }
         }
         out
