@@ -1,9 +1,9 @@
 //! The `fast` and `normal` BC4 channel encoder (BC4, each channel of BC5, and BC3's alpha),
 //! and the block-row driver that feeds it straight from an RGBA8 level.
 //!
-//! The algorithm is integer arithmetic throughout (one float division per endpoint of the
-//! refit, correctly rounded by IEEE 754), so the AVX2 kernel below and the portable code
-//! produce the same bytes on every CPU:
+//! The algorithm is integer arithmetic throughout (the refit's one `f32` reciprocal and two
+//! products per block are correctly rounded by IEEE 754), so the AVX2 kernel below and the
+//! portable code produce the same bytes on every CPU:
 //!
 //! 1. `lo`, `hi` = the minimum and maximum of the 16 values; `a0 = hi > a1 = lo` (the 8-entry
 //!    mode), or `a0 = a1` for a constant block (index 0 everywhere: exact).
@@ -21,10 +21,14 @@
 //! would add ~0.15 dB more for about a third more time). Two-value blocks stay exact (their
 //! min/max are the values and the refit reproduces them), as do constant blocks.
 //!
-//! [`encode_row`] encodes a whole block row, two blocks per 256-bit register on CPUs with AVX2
-//! (each 128-bit lane holds one block's 16 values), gathering each pair's channel directly
-//! from the four image rows; only the pair at the right edge goes through a small buffer that
-//! replicates the last column as `gather` does, and rows past the bottom repeat the last row.
+//! [`encode_row`] encodes a whole block row on CPUs with AVX2: two blocks per 256-bit register
+//! (each 128-bit lane holds one block's 16 values as bytes), four registers (8 blocks, 32 texel
+//! columns) per step, the channel gathered by byte shuffles directly from the four image rows;
+//! the minimum and maximum by lane-wise reductions, the positions by a binary search over the
+//! thresholds (broadcast per lane by byte shuffles), the refit's sums by `psadbw`/`pmaddubsw`
+//! and its 2×2 solve for all 8 blocks in one register. Only pairs reaching past the right edge
+//! go through a small buffer that replicates the last column as `gather` does; rows past the
+//! bottom repeat the last row. Other CPUs run [`encode_row_portable`] (the same bytes).
 
 /// Endpoint choice of the row encoder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
