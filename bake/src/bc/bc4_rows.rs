@@ -188,21 +188,31 @@ mod avx2 {
     use super::INDEX_OF_POSITION;
     use std::arch::x86_64::*;
 
-    /// Per lane: the minimum and the maximum of its 16 bytes, each broadcast to all 16 bytes.
+    /// Per lane of two registers `a`, `b`: the minimum and the maximum of its 16 bytes, each
+    /// broadcast to all 16 bytes (`(lo_a, hi_a, lo_b, hi_b)`).
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn min_max(v: __m256i) -> (__m256i, __m256i) {
+    unsafe fn min_max2(a: __m256i, b: __m256i) -> (__m256i, __m256i, __m256i, __m256i) {
         let ones = _mm256_set1_epi8(-1);
-        // The maximum is 255 − the minimum of the complements: both reductions in one register
-        // (low 8 bytes: values, high 8: complements).
-        let nv = _mm256_xor_si256(v, ones);
-        let mut m = _mm256_min_epu8(_mm256_unpacklo_epi64(v, nv), _mm256_unpackhi_epi64(v, nv));
-        m = _mm256_min_epu8(m, _mm256_shuffle_epi32::<0b10_11_00_01>(m));
+        // The maximum is 255 − the minimum of the complements: per lane, 8 partial minima of
+        // the values (qword 0) and of the complements (qword 1), then both registers' 4-byte
+        // partials in one register (dwords: a values, a complements, b values, b complements).
+        let (na, nb) = (_mm256_xor_si256(a, ones), _mm256_xor_si256(b, ones));
+        let ma = _mm256_min_epu8(_mm256_unpacklo_epi64(a, na), _mm256_unpackhi_epi64(a, na));
+        let mb = _mm256_min_epu8(_mm256_unpacklo_epi64(b, nb), _mm256_unpackhi_epi64(b, nb));
+        let (fa, fb) = (_mm256_castsi256_ps(ma), _mm256_castsi256_ps(mb));
+        let mut m = _mm256_min_epu8(
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(fa, fb)),
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(fa, fb)),
+        );
         m = _mm256_min_epu8(m, _mm256_srli_epi32::<16>(m));
         m = _mm256_min_epu8(m, _mm256_srli_epi16::<8>(m));
-        let lo = _mm256_shuffle_epi8(m, _mm256_setzero_si256());
-        let hi = _mm256_xor_si256(_mm256_shuffle_epi8(m, _mm256_set1_epi8(8)), ones);
-        (lo, hi)
+        (
+            _mm256_shuffle_epi8(m, _mm256_setzero_si256()),
+            _mm256_xor_si256(_mm256_shuffle_epi8(m, _mm256_set1_epi8(4)), ones),
+            _mm256_shuffle_epi8(m, _mm256_set1_epi8(8)),
+            _mm256_xor_si256(_mm256_shuffle_epi8(m, _mm256_set1_epi8(12)), ones),
+        )
     }
 
     /// Per byte: the position 0..=7 of the value against its lane's `lo..=hi` (broadcast;
@@ -346,8 +356,10 @@ mod avx2 {
     pub(super) unsafe fn encode_group(v: &[__m256i; 4], refit_endpoints: bool) -> [__m256i; 2] {
         let zero = _mm256_setzero_si256();
         let (mut lo, mut hi, mut acc) = ([zero; 4], [zero; 4], [zero; 4]);
+        for i in [0, 2] {
+            (lo[i], hi[i], lo[i + 1], hi[i + 1]) = min_max2(v[i], v[i + 1]);
+        }
         for i in 0..4 {
-            (lo[i], hi[i]) = min_max(v[i]);
             acc[i] = positions(v[i], lo[i], hi[i]);
         }
         if refit_endpoints {
