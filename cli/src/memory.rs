@@ -28,11 +28,11 @@ pub const FALLBACK_LIMIT: u64 = 4 << 30;
 /// arenas, thread stacks (measured: 5.8 MiB for `kiln info` on a quad, 7 MiB for a 16² AO bake).
 pub const PROCESS_BASE: u64 = 8 << 20;
 
-/// Bytes per triangle of a ray scene ([`kiln_bake::ray::Scene`]) at its peak, with the obvhs
-/// builder's temporaries and the loader's transient copies: measured 410–440 B per triangle
-/// beyond the final mesh on 45k-, 49k- and 180k-triangle meshes (the crate's glb sculpt and OBJ
-/// grids); the final structures alone are ~140 B (build triangles 48, leaf triangles 64, indices
-/// and CWBVH nodes ~30).
+/// Bytes per triangle of a ray scene ([`kiln_bake::ray::Scene`]) at its peak, with the BVH
+/// builder's temporaries and the loader's transient copies. Measured 410–440 B per triangle beyond
+/// the final mesh on 45k-, 49k- and 180k-triangle meshes with the earlier obvhs-built scene; kiln's
+/// own binned-SAH build and 8-wide BVH peak lower (about 270 B per triangle beyond the mesh), so
+/// the figure stays an upper bound.
 const BVH_BYTES_PER_TRIANGLE: u64 = 480;
 
 /// Bytes per rasterizer sample held per tile and thread (a `TexelSample` with slack).
