@@ -161,8 +161,9 @@ pub struct AoVertices {
 /// and the encoded output.
 pub fn estimate_memory(triangles: u64, width: u32, height: u32) -> u64 {
     let texels = width as u64 * height as u64;
-    // RtTriangle 64 B + obvhs Triangle 48 B + index 4 B; CWBVH nodes (80 B) ~ n/4 + build temporaries.
-    let bvh = triangles * (64 + 48 + 4 + 20 + 64);
+    // The ray scene peaks at about 270 B per triangle (leaf packets, 8-wide nodes, the binned-SAH
+    // build's references and boxes; `ray_bench` on a 131k-triangle mesh).
+    let bvh = triangles * 280;
     // f32 map, baked mask, dilation seeds ×2 and covered mask, encoded 16-bit output (×2 slack).
     bvh + texels * (4 + 1 + 8 + 1 + 4)
 }
@@ -290,8 +291,8 @@ struct Sampling {
 
 /// `(texel index, AO, rays traced)` of each sample, on the widest instruction set this CPU has.
 ///
-/// The ray kernel (obvhs traversal, inlined here) runs about 17% faster when compiled for
-/// x86-64-v3 (AVX2, FMA, BMI; `../shared/reference/rays/summary.md`). Instead of building the
+/// The sampling and shading around the rays (the ray kernel has its own AVX2 dispatch) are
+/// compiled for x86-64-v3 (AVX2, FMA, BMI) as well as for the baseline. Instead of building the
 /// whole crate with `-C target-cpu`, which would make binaries fail on older CPUs, the kernel is
 /// compiled twice and chosen at run time. Both copies compute the same floats: Rust never
 /// contracts `a * b + c` into an FMA on its own, so the output does not depend on the CPU.
