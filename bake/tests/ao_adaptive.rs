@@ -2,39 +2,13 @@
 //! fixed-sampling bake on small scenes — error, bias next to a small occluder the first rays
 //! miss, ray savings, thread-count independence, settings checks.
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use kiln_bake::ao::{bake_ao_map, AoMap, AoSettings, DEFAULT_NOISE_THRESHOLD};
 use kiln_bake::mesh::Mesh;
 
-/// A square through `centre` spanned by half-size vectors `u`, `v` (normal `u × v`), UVs over
-/// [0, 1]², `n × n` quads.
-fn quad(centre: Vec3, u: Vec3, v: Vec3, n: u32) -> Mesh {
-    let mut positions = Vec::new();
-    let mut uvs = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let (s, t) = (i as f32 / n as f32, j as f32 / n as f32);
-            positions.push(centre + u * (2.0 * s - 1.0) + v * (2.0 * t - 1.0));
-            uvs.push(Vec2::new(s, t));
-        }
-    }
-    let id = |i: u32, j: u32| j * (n + 1) + i;
-    let mut indices = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            indices.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            indices.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    let nrm = u.cross(v).normalize();
-    Mesh {
-        normals: Some(vec![nrm; positions.len()]),
-        positions,
-        uvs: Some(uvs),
-        indices,
-        ..Default::default()
-    }
-}
+#[path = "support/quad.rs"]
+mod quad;
+use quad::quad;
 
 fn bake(receiver: &Mesh, occluders: &[&Mesh], res: u32, samples: u32, threshold: f32, d: f32) -> AoMap {
     let settings = AoSettings { samples, max_distance: Some(d), dilate: 0, noise_threshold: threshold };
