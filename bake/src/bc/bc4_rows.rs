@@ -134,7 +134,7 @@ pub fn encode_row(
     assert!(rgba.len() == w * h * 4 && channel < 4 && by * 4 < h && out.len() >= bw * stride);
     assert!(offset + 8 <= stride);
     #[cfg(target_arch = "x86_64")]
-    if avx2_available() {
+    if crate::mip::resample::wide_kernel_available() {
         // SAFETY: the CPU has AVX2 (checked above); the slices were checked by the asserts.
         unsafe { avx2::encode_row(rgba, w, h, by, channel, fit == Fit::Refit, out, stride, offset) };
         return;
@@ -163,23 +163,6 @@ pub fn encode_row_portable(
         });
         out[bx * stride + offset..][..8].copy_from_slice(&encode_values(&v, fit));
     }
-}
-
-/// Whether [`encode_row`] runs the AVX2 kernel: AVX2 present and `KILN_PORTABLE_KERNEL` unset
-/// (the switch of the other SIMD kernels, for A/B runs).
-#[cfg(target_arch = "x86_64")]
-pub fn avx2_available() -> bool {
-    use std::sync::OnceLock;
-    static AVAILABLE: OnceLock<bool> = OnceLock::new();
-    *AVAILABLE.get_or_init(|| {
-        std::env::var_os("KILN_PORTABLE_KERNEL").is_none() && is_x86_feature_detected!("avx2")
-    })
-}
-
-/// On other architectures there is only the portable code.
-#[cfg(not(target_arch = "x86_64"))]
-pub fn avx2_available() -> bool {
-    false
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -491,7 +474,7 @@ mod avx2 {
     /// The kernel on arbitrary value blocks (eight at a time), for the tests.
     #[cfg(test)]
     pub(super) fn encode_blocks(blocks: &[[u8; 16]], refit_endpoints: bool) -> Vec<[u8; 8]> {
-        assert!(super::avx2_available());
+        assert!(crate::mip::resample::wide_kernel_available());
         let mut out = Vec::new();
         for group in blocks.chunks(8) {
             let at = |k: usize| group.get(k).unwrap_or(&group[0]);
@@ -618,7 +601,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_kernel_equals_the_portable_code() {
-        if !avx2_available() {
+        if !crate::mip::resample::wide_kernel_available() {
             eprintln!("no AVX2: kernel not tested");
             return;
         }
