@@ -27,6 +27,10 @@ use kiln_bake::ray::Scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::{process_cpu_seconds, thread_cpu_seconds};
+
 struct Case {
     name: &'static str,
     mesh: &'static str,
@@ -64,23 +68,6 @@ const CASES: [Case; 2] = [
         cycles_idle_256_1k: 33.62,
     },
 ];
-
-/// Process CPU seconds (user + system, all threads).
-fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
-    let ticks = |i: usize| fields.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    (ticks(11) + ticks(12)) / 100.0
-}
-
-/// CPU seconds of the calling thread (`/proc/thread-self/schedstat`, nanoseconds).
-fn thread_cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse::<f64>().ok()))
-        .map(|ns| ns * 1e-9)
-        .unwrap_or(0.0)
-}
 
 fn rmse(a: &[f32], b: &[f32], mask: &[bool]) -> f64 {
     let (mut se, mut n) = (0.0f64, 0usize);
@@ -125,9 +112,9 @@ struct Run {
 fn bake(mesh: &kiln_bake::Mesh, res: u32, samples: u32, threshold: f32, distance: f32) -> (AoMap, f64, f64) {
     let settings =
         AoSettings { samples, max_distance: Some(distance), dilate: 8, noise_threshold: threshold };
-    let (c0, t0) = (cpu_seconds(), Instant::now());
+    let (c0, t0) = (process_cpu_seconds(), Instant::now());
     let ao = bake_ao_map(mesh, &[], res, res, &settings, &|_| {}).expect("bake");
-    (ao, t0.elapsed().as_secs_f64(), cpu_seconds() - c0)
+    (ao, t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0)
 }
 
 fn main() {

@@ -19,6 +19,10 @@ use kiln_bake::normal::{bake_normal_map, NormalBakeOptions, RayNormals};
 use kiln_bake::normal_verify::{verify_normal_map, HighReference, VerifyOptions};
 use std::path::{Path, PathBuf};
 
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::process_cpu_seconds;
+
 struct Pair {
     case: &'static str,
     low: &'static str,
@@ -70,17 +74,6 @@ const PAIRS: &[Pair] = &[
         ray_normals: RayNormals::Averaged,
     },
 ];
-
-/// User + system CPU seconds of this process so far (Linux `/proc/self/stat`, clock ticks of
-/// 1/100 s; 0 elsewhere).
-fn process_cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return 0.0 };
-    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
-    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0);
-    (ticks(11) + ticks(12)) / 100.0
-}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);

@@ -22,14 +22,9 @@ use kiln_bake::Mesh;
 use std::path::Path;
 use std::time::Instant;
 
-/// CPU seconds of the calling thread (`/proc/thread-self/schedstat`, nanoseconds).
-fn thread_cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse::<f64>().ok()))
-        .map(|ns| ns * 1e-9)
-        .unwrap_or(0.0)
-}
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::thread_cpu_seconds;
 
 fn floats(path: &Path) -> Vec<f32> {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
