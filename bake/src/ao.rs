@@ -14,6 +14,10 @@
 //! disk with Shirley & Chiu's concentric map (1997) and lifted to the cosine hemisphere (Malley's
 //! method). Low-discrepancy samples converge at about `S^-0.75` on AO instead of `S^-0.5`.
 //! The hemisphere frame is Duff et al. 2017 (*Building an Orthonormal Basis, Revisited*).
+//! Directions are made eight at a time in branch-free lane loops that the compiler vectorises
+//! (the Sobol points in the bit-reversed domain without a loop, the concentric map's sine and
+//! cosine as polynomials, not libm, so every CPU gives the same bits) and traced as one bundle
+//! from the texel's origin ([`Scene::occluded_bundle`]).
 //!
 //! Origin: the texel's surface point (see [`crate::raster`]: texel centres, and conservative
 //! edge texels at the nearest point of their triangle), offset along the geometric normal (turned
@@ -324,13 +328,14 @@ fn shade_portable(
     width: u32,
     sampling: &Sampling,
 ) -> Vec<(u32, f32, u32)> {
-    texels
-        .iter()
-        .map(|s| {
-            let (ao, rays) = texel_ao(scene, s, width, sampling);
-            (s.y * width + s.x, ao, rays)
-        })
-        .collect()
+    // A plain loop, not an iterator chain: the closure of `map` would be a function of its own,
+    // compiled without the caller's target features.
+    let mut out = Vec::with_capacity(texels.len());
+    for s in texels {
+        let (ao, rays) = texel_ao(scene, s, width, sampling);
+        out.push((s.y * width + s.x, ao, rays));
+    }
+    out
 }
 
 /// AO of one texel sample and the rays it took.
@@ -346,8 +351,8 @@ fn texel_ao(scene: &Scene, s: &TexelSample, width: u32, sampling: &Sampling) -> 
 /// `sampling.samples` rays scrambled by `seed`, skipping triangle `skip`; and the rays traced.
 #[inline(always)]
 fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, sampling: &Sampling) -> (f32, u32) {
-    let (t, b) = orthonormal_basis(n);
-    let seed = hash(seed);
+    let frame = Frame::new(n);
+    let seq = Sequence::new(seed);
     let samples = sampling.samples;
     let adaptive = sampling.threshold > 0.0;
     let mut visible = 0u32;
@@ -355,13 +360,11 @@ fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, sampling: &
     let mut round_end = if adaptive { ADAPTIVE_MIN_SAMPLES.min(samples) } else { samples };
     loop {
         while i < round_end {
-            let (u1, u2) = sobol_owen_2d(i, seed);
-            let local = cosine_hemisphere(u1, u2);
-            let dir = (t * local.x + b * local.y + n * local.z).normalize();
-            if !scene.occluded(origin, dir, sampling.distance, skip) {
-                visible += 1;
-            }
-            i += 1;
+            let count = (round_end - i).min(LANES as u32);
+            let dirs = directions(&seq, &frame, i);
+            let occluded = scene.occluded_bundle(origin, &dirs, count as usize, sampling.distance, skip);
+            visible += count - occluded.count_ones();
+            i += count;
         }
         if i >= samples || converged(visible, i, sampling.threshold) {
             break;
@@ -389,15 +392,53 @@ pub fn texel_rays(scene: &Scene, s: &TexelSample, width: u32, samples: u32) -> V
     let n = s.normal;
     let ng = if s.geometric_normal.dot(n) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
     let origin = scene.offset_origin(s.position, ng);
-    let (t, b) = orthonormal_basis(n);
-    let seed = hash(s.y * width + s.x);
+    let (frame, seq) = (Frame::new(n), Sequence::new(s.y * width + s.x));
     (0..samples)
-        .map(|i| {
-            let (u1, u2) = sobol_owen_2d(i, seed);
-            let l = cosine_hemisphere(u1, u2);
-            (origin, (t * l.x + b * l.y + n * l.z).normalize())
+        .step_by(LANES)
+        .flat_map(|base| {
+            let d = directions(&seq, &frame, base);
+            (0..LANES.min((samples - base) as usize))
+                .map(move |j| (origin, Vec3::new(d[0][j], d[1][j], d[2][j])))
         })
         .collect()
+}
+
+/// Directions are made [`LANES`] at a time (one ray bundle), in lane loops the compiler
+/// vectorises.
+const LANES: usize = crate::ray::BUNDLE;
+
+/// The hemisphere frame about a unit normal `n`: tangent `t`, bitangent `b`, `n`.
+struct Frame {
+    t: Vec3,
+    b: Vec3,
+    n: Vec3,
+}
+
+impl Frame {
+    #[inline(always)]
+    fn new(n: Vec3) -> Frame {
+        let (t, b) = orthonormal_basis(n);
+        Frame { t, b, n }
+    }
+}
+
+/// World-space unit directions (structure-of-arrays) of samples `base .. base + LANES` of `seq`
+/// in `frame`, each as [`sobol_owen_2d`] and [`cosine_hemisphere`] make it.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane loops: one index across several arrays
+fn directions(seq: &Sequence, frame: &Frame, base: u32) -> [[f32; LANES]; 3] {
+    let mut d = [[0.0; LANES]; 3];
+    let (t, b, n) = (frame.t, frame.b, frame.n);
+    for j in 0..LANES {
+        let (u1, u2) = seq.point(base.wrapping_add(j as u32));
+        let [x, y, z] = concentric_cosine(u1, u2);
+        let w = [t.x * x + b.x * y + n.x * z, t.y * x + b.y * y + n.y * z, t.z * x + b.z * y + n.z * z];
+        let inv = 1.0 / (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        for a in 0..3 {
+            d[a][j] = w[a] * inv;
+        }
+    }
+    d
 }
 
 /// Orthonormal tangent and bitangent for unit `n` (Duff et al. 2017).
@@ -413,56 +454,127 @@ pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
 /// concentric map to the disk (Shirley & Chiu 1997), then lifted to the hemisphere.
 #[inline]
 pub fn cosine_hemisphere(u1: f32, u2: f32) -> Vec3 {
-    let (a, b) = (2.0 * u1 - 1.0, 2.0 * u2 - 1.0);
-    let (r, phi) = if a == 0.0 && b == 0.0 {
-        (0.0, 0.0)
-    } else if a * a > b * b {
-        (a, std::f32::consts::FRAC_PI_4 * (b / a))
-    } else {
-        (b, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b))
-    };
-    let (s, c) = phi.sin_cos();
-    let (x, y) = (r * c, r * s);
-    Vec3::new(x, y, (1.0 - x * x - y * y).max(0.0).sqrt())
+    Vec3::from_array(concentric_cosine(u1, u2))
 }
 
-/// Point `index` of a shuffled, Owen-scrambled 2D Sobol sequence in [0, 1)² (Burley 2020).
+/// [`cosine_hemisphere`] without branches (so lane loops vectorise) and without libm (so every
+/// CPU and build gives the same bits): the disk point is `r (cos φ, sin φ)` with `r` the
+/// coordinate of larger magnitude and `φ = π/4 · (smaller / larger)`, the two swapped in the
+/// quadrants where `|v| ≥ |u|` (there `φ = π/2 − π/4 · u/v`).
+#[inline(always)]
+fn concentric_cosine(u1: f32, u2: f32) -> [f32; 3] {
+    let (a, b) = (2.0 * u1 - 1.0, 2.0 * u2 - 1.0);
+    let wide = a * a > b * b;
+    let (r, small) = if wide { (a, b) } else { (b, a) };
+    // r = 0 only at the centre (a = b = 0), where the point is (0, 0).
+    let q = if r == 0.0 { 0.0 } else { small / r };
+    let (s, c) = sin_cos_quarter(std::f32::consts::FRAC_PI_4 * q);
+    let (x, y) = if wide { (r * c, r * s) } else { (r * s, r * c) };
+    [x, y, (1.0 - x * x - y * y).max(0.0).sqrt()]
+}
+
+/// `(sin p, cos p)` for `|p| ≤ π/4`, by their Taylor polynomials to degree 9 and 10 (truncation
+/// error below 2·10⁻⁹ there, under the rounding of `f32`), in plain multiplies and adds.
+#[inline(always)]
+fn sin_cos_quarter(p: f32) -> (f32, f32) {
+    let p2 = p * p;
+    let s = p + p * p2 * (-1.0 / 6.0 + p2 * (1.0 / 120.0 + p2 * (-1.0 / 5040.0 + p2 * (1.0 / 362_880.0))));
+    let c = 1.0
+        + p2 * (-0.5
+            + p2 * (1.0 / 24.0 + p2 * (-1.0 / 720.0 + p2 * (1.0 / 40_320.0 + p2 * (-1.0 / 3_628_800.0)))));
+    (s, c)
+}
+
+/// Point `index` of a shuffled, Owen-scrambled 2D Sobol sequence in [0, 1)² (Burley 2020),
+/// scrambled by `seed`.
 #[inline]
 pub fn sobol_owen_2d(index: u32, seed: u32) -> (f32, f32) {
-    let i = nested_uniform_scramble(index, seed);
-    let x = nested_uniform_scramble(i.reverse_bits(), hash_combine(seed, 0));
-    let y = nested_uniform_scramble(sobol_dim1(i), hash_combine(seed, 1));
-    let f = |v: u32| (v >> 8) as f32 * (1.0 / 16_777_216.0);
-    (f(x), f(y))
+    Sequence::new_raw(seed).point(index)
 }
 
-/// The second Sobol dimension (direction numbers `v_{k+1} = v_k ^ (v_k >> 1)`), bit-reversed
-/// into [0, 2³²) like the first (`index.reverse_bits()`).
-#[inline]
-fn sobol_dim1(mut index: u32) -> u32 {
-    let mut v = 1u32 << 31;
-    let mut r = 0;
-    while index != 0 {
-        if index & 1 != 0 {
-            r ^= v;
-        }
-        index >>= 1;
-        v ^= v >> 1;
+/// The three Owen scramblings of one texel's (or vertex's) sequence: the index shuffle and one
+/// per dimension (Burley 2020).
+#[derive(Clone, Copy)]
+struct Sequence {
+    shuffle: Scramble,
+    x: Scramble,
+    y: Scramble,
+}
+
+impl Sequence {
+    /// The sequence of texel (or vertex) `index`.
+    #[inline(always)]
+    fn new(index: u32) -> Sequence {
+        Sequence::new_raw(hash(index))
     }
-    r
+
+    #[inline(always)]
+    fn new_raw(seed: u32) -> Sequence {
+        Sequence {
+            shuffle: Scramble::new(seed),
+            x: Scramble::new(hash_combine(seed, 0)),
+            y: Scramble::new(hash_combine(seed, 1)),
+        }
+    }
+
+    /// Point `index`: the index is Owen-scrambled (shuffled), then Sobol's two dimensions of the
+    /// shuffled index are Owen-scrambled. Written in the bit-reversed domain the hash works in,
+    /// so it needs four bit reversals and no loop: with `h` the scrambled reversed index and
+    /// `i' = reverse(h)`, dimension 0 is `reverse(i')` (the van der Corput radical inverse) and
+    /// dimension 1 is `reverse(P i')` for Sobol's second generator matrix `P` (Pascal's triangle
+    /// mod 2, [`pascal`]).
+    #[inline(always)]
+    fn point(&self, index: u32) -> (f32, f32) {
+        let h = self.shuffle.permute(index.reverse_bits());
+        let shuffled = h.reverse_bits();
+        let x = self.x.permute(shuffled).reverse_bits();
+        let y = self.y.permute(pascal(shuffled)).reverse_bits();
+        // The top 24 bits, exactly (values below 2²⁴ convert exactly through i32).
+        let f = |v: u32| (v >> 8) as i32 as f32 * (1.0 / 16_777_216.0);
+        (f(x), f(y))
+    }
 }
 
-/// Owen scrambling of `x` by hashing its reversed bits (Burley 2020, improved Laine–Karras
-/// permutation).
-#[inline]
-fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
-    let mut v = x.reverse_bits();
-    v ^= v.wrapping_mul(0x3d20_adea);
-    v = v.wrapping_add(seed);
-    v = v.wrapping_mul((seed >> 16) | 1);
-    v ^= v.wrapping_mul(0x0552_6c56);
-    v ^= v.wrapping_mul(0x53a2_2864);
-    v.reverse_bits()
+/// Sobol's second dimension of `index`, bit-reversed: bit `m` of the result is the parity of
+/// the bits `k` of `index` with `m ⊆ k` (as bit sets), since the generator matrix's column `k`
+/// holds the binomial coefficients `C(k, m)` mod 2 (direction numbers `v_{k+1} = v_k ^ (v_k >>
+/// 1)`) and `C(k, m)` is odd exactly when `m ⊆ k` (Lucas). That superset parity is a 5-step
+/// butterfly over the 5-bit positions.
+#[inline(always)]
+fn pascal(mut v: u32) -> u32 {
+    v ^= (v >> 1) & 0x5555_5555;
+    v ^= (v >> 2) & 0x3333_3333;
+    v ^= (v >> 4) & 0x0f0f_0f0f;
+    v ^= (v >> 8) & 0x00ff_00ff;
+    v ^= v >> 16;
+    v
+}
+
+/// One Owen scrambling: Burley's improved Laine–Karras permutation of a bit-reversed value.
+#[derive(Clone, Copy)]
+struct Scramble {
+    add: u32,
+    mul: u32,
+}
+
+impl Scramble {
+    #[inline(always)]
+    fn new(seed: u32) -> Scramble {
+        Scramble { add: seed, mul: (seed >> 16) | 1 }
+    }
+
+    /// Each output bit depends only on the input bits below it (in the reversed domain: each
+    /// digit of the original value depends only on the digits above it), which is what makes it an
+    /// Owen scrambling.
+    #[inline(always)]
+    fn permute(self, mut v: u32) -> u32 {
+        v ^= v.wrapping_mul(0x3d20_adea);
+        v = v.wrapping_add(self.add);
+        v = v.wrapping_mul(self.mul);
+        v ^= v.wrapping_mul(0x0552_6c56);
+        v ^= v.wrapping_mul(0x53a2_2864);
+        v
+    }
 }
 
 /// A 32-bit integer hash (the "lowbias32" finaliser of Chris Wellons' hash prospector).
@@ -497,6 +609,150 @@ mod tests {
                 cells[(x * 4.0) as usize + 4 * (y * 4.0) as usize] += 1;
             }
             assert_eq!(cells, [1; 16], "seed {seed}");
+        }
+    }
+
+    /// Burley's reference formulation, written the direct way: Owen scrambling as
+    /// reverse–permute–reverse, and Sobol's second dimension by its direction numbers.
+    fn sobol_owen_2d_reference(index: u32, seed: u32) -> (f32, f32) {
+        let nus = |x: u32, seed: u32| Scramble::new(seed).permute(x.reverse_bits()).reverse_bits();
+        let dim1 = |mut index: u32| {
+            let (mut v, mut r) = (1u32 << 31, 0u32);
+            while index != 0 {
+                if index & 1 != 0 {
+                    r ^= v;
+                }
+                index >>= 1;
+                v ^= v >> 1;
+            }
+            r
+        };
+        let i = nus(index, seed);
+        let x = nus(i.reverse_bits(), hash_combine(seed, 0));
+        let y = nus(dim1(i), hash_combine(seed, 1));
+        let f = |v: u32| (v >> 8) as f32 * (1.0 / 16_777_216.0);
+        (f(x), f(y))
+    }
+
+    #[test]
+    fn sobol_points_match_the_direct_formulation_bit_for_bit() {
+        let mut seed = 1u32;
+        for k in 0..200 {
+            seed = hash(seed.wrapping_add(k));
+            for i in (0..300).chain([4095, 65_535, 1 << 20, u32::MAX - 1, u32::MAX]) {
+                let (a, b) = (sobol_owen_2d(i, seed), sobol_owen_2d_reference(i, seed));
+                assert_eq!((a.0.to_bits(), a.1.to_bits()), (b.0.to_bits(), b.1.to_bits()), "{i} {seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn polynomial_sin_cos_is_accurate_on_the_quarter_circle() {
+        for k in -1000..=1000 {
+            let p = std::f32::consts::FRAC_PI_4 * (k as f32 / 1000.0);
+            let (s, c) = sin_cos_quarter(p);
+            assert!((s as f64 - (p as f64).sin()).abs() < 1.2e-7, "sin {p}");
+            assert!((c as f64 - (p as f64).cos()).abs() < 1.2e-7, "cos {p}");
+        }
+    }
+
+    #[test]
+    fn concentric_map_matches_the_trigonometric_form() {
+        // The branch-free map against Shirley & Chiu's map written with libm's sin/cos.
+        let direct = |u1: f32, u2: f32| {
+            let (a, b) = (2.0 * u1 as f64 - 1.0, 2.0 * u2 as f64 - 1.0);
+            let (r, phi) = if a == 0.0 && b == 0.0 {
+                (0.0, 0.0)
+            } else if a * a > b * b {
+                (a, std::f64::consts::FRAC_PI_4 * (b / a))
+            } else {
+                (b, std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * (a / b))
+            };
+            let (x, y) = (r * phi.cos(), r * phi.sin());
+            [x, y, (1.0 - x * x - y * y).max(0.0).sqrt()]
+        };
+        for i in 0..=64 {
+            for j in 0..=64 {
+                let (u1, u2) = (i as f32 / 64.0, j as f32 / 64.0 * 0.999_999);
+                let (got, want) = (concentric_cosine(u1, u2), direct(u1, u2));
+                for a in 0..3 {
+                    // z near the rim is sqrt of a small difference: compare z² there.
+                    let tol = if a == 2 { 2e-3 } else { 4e-7 };
+                    assert!((got[a] as f64 - want[a]).abs() < tol, "{u1} {u2} axis {a}: {got:?} {want:?}");
+                }
+                let len = got.iter().map(|v| (*v as f64).powi(2)).sum::<f64>();
+                assert!((len - 1.0).abs() < 1e-6, "{u1} {u2}: |d|² {len}");
+            }
+        }
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn bundled_directions_are_the_scalar_directions() {
+        // What the baker traces (lane loops) is what `sobol_owen_2d` and `cosine_hemisphere` give.
+        let n = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let (frame, seq) = (Frame::new(n), Sequence::new(77));
+        for base in [0u32, 8, 248, 1 << 16] {
+            let d = directions(&seq, &frame, base);
+            for j in 0..LANES {
+                let (u1, u2) = sobol_owen_2d(base + j as u32, hash(77));
+                let l = cosine_hemisphere(u1, u2);
+                let w = frame.t * l.x + frame.b * l.y + frame.n * l.z;
+                let got = Vec3::new(d[0][j], d[1][j], d[2][j]);
+                assert!((got - w.normalize()).abs().max_element() < 1e-6, "{base}+{j}");
+                assert!(got.dot(n) >= -1e-6 && (got.length() - 1.0).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn both_compiled_copies_of_the_shading_give_the_same_bits() {
+        // A floor under a tilted plate: every texel partly occluded. `shade` runs the
+        // x86-64-v3 copy where the CPU has it; `shade_portable` here is the baseline build.
+        let mut positions = Vec::new();
+        let mut uvs = Vec::new();
+        let mut indices = Vec::new();
+        let quads = [
+            [
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::new(1.0, 0.0, -1.0),
+                Vec3::new(1.0, 0.0, 1.0),
+                Vec3::new(-1.0, 0.0, 1.0),
+            ],
+            [
+                Vec3::new(-0.5, 0.3, -0.5),
+                Vec3::new(0.5, 0.1, -0.5),
+                Vec3::new(0.5, 0.6, 0.5),
+                Vec3::new(-0.5, 0.6, 0.5),
+            ],
+        ];
+        for (k, q) in quads.iter().enumerate() {
+            let b = positions.len() as u32;
+            positions.extend_from_slice(q);
+            let (u0, u1) = (k as f32 * 0.5 + 0.02, k as f32 * 0.5 + 0.48);
+            uvs.extend_from_slice(&[
+                glam::Vec2::new(u0, 0.02),
+                glam::Vec2::new(u1, 0.02),
+                glam::Vec2::new(u1, 0.98),
+                glam::Vec2::new(u0, 0.98),
+            ]);
+            indices.extend_from_slice(&[[b, b + 1, b + 2], [b, b + 2, b + 3]]);
+        }
+        let mesh = Mesh { positions, uvs: Some(uvs), indices, ..Default::default() };
+        let mesh = Mesh { normals: Some(crate::normals::smooth_normals(&mesh)), ..mesh };
+        let raster = Rasterizer::new(&mesh, 24, 24, 1).unwrap();
+        let scene = build_scene(&mesh, &[]);
+        let texels: Vec<TexelSample> =
+            (0..raster.tile_count()).flat_map(|i| raster.rasterize_tile(i)).collect();
+        assert!(texels.len() > 200);
+        for (samples, threshold) in [(61, 0.0), (256, DEFAULT_NOISE_THRESHOLD)] {
+            let sampling = Sampling { samples, threshold, distance: 2.0 };
+            let (a, b) =
+                (shade(&scene, &texels, 24, &sampling), shade_portable(&scene, &texels, 24, &sampling));
+            let bits =
+                |v: &[(u32, f32, u32)]| v.iter().map(|&(i, ao, n)| (i, ao.to_bits(), n)).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b));
+            assert!(a.iter().any(|t| t.1 < 0.9) && a.iter().all(|t| (0.0..=1.0).contains(&t.1)));
         }
     }
 

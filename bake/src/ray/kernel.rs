@@ -230,6 +230,41 @@ pub(super) fn occluded<L: Lanes>(
     }
 }
 
+/// Rays per bundle of [`occluded_bundle`]: rays that share an origin, traced one after another.
+pub(super) const BUNDLE: usize = 8;
+
+/// Any-hit for up to [`BUNDLE`] rays from one finite `origin`: the bit mask of the first `count`
+/// rays (unit directions `dirs`, structure-of-arrays) that hit a triangle other than `skip` at
+/// `t < tmax`. Each ray gets exactly the answer of [`occluded`] on it alone (`lanes` makes the
+/// kernel for a prepared ray); what only depends on the bundle (the inverse directions, computed
+/// lane-wise, and the stack) is set up once.
+#[inline(always)]
+pub(super) fn occluded_bundle<L: Lanes>(
+    bvh: &WideBvh,
+    origin: Vec3,
+    dirs: &[[f32; BUNDLE]; 3],
+    count: usize,
+    tmax: f32,
+    skip: u32,
+    lanes: impl Fn(RayPre) -> L,
+) -> u32 {
+    let inv: [[f32; BUNDLE]; 3] = std::array::from_fn(|a| std::array::from_fn(|j| 1.0 / dirs[a][j]));
+    with_stack(bvh.stack_capacity, |stack| {
+        let mut hits = 0;
+        for j in 0..count.min(BUNDLE) {
+            let d = [dirs[0][j], dirs[1][j], dirs[2][j]];
+            if !d.iter().all(|c| c.is_finite()) {
+                continue;
+            }
+            let inv = [inv[0][j], inv[1][j], inv[2][j]];
+            let near = std::array::from_fn(|a| 2 * a + inv[a].is_sign_negative() as usize);
+            let ray = RayPre { o: origin.to_array(), d, inv, near };
+            hits |= (occluded(bvh, &lanes(ray), tmax, skip, stack) as u32) << j;
+        }
+        hits
+    })
+}
+
 /// The best hit so far of a closest-hit query.
 #[derive(Clone, Copy)]
 pub(super) struct Best {

@@ -57,6 +57,9 @@ use glam::Vec3;
 use glam::Vec3A;
 use kernel::{Best, Portable, RayPre};
 
+/// Rays per bundle of [`Scene::occluded_bundle`].
+pub const BUNDLE: usize = kernel::BUNDLE;
+
 /// A closest-hit result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
@@ -164,6 +167,31 @@ impl Scene {
         })
     }
 
+    /// [`Scene::occluded`] for the first `count` (at most [`BUNDLE`]) of up to eight rays that
+    /// share `origin`, with unit directions `dirs` given structure-of-arrays (`dirs[axis][ray]`):
+    /// bit `j` of the result is set when ray `j` is occluded. The same answers as one
+    /// [`Scene::occluded`] call per ray, with the per-call setup paid once per bundle.
+    #[inline]
+    pub fn occluded_bundle(
+        &self,
+        origin: Vec3,
+        dirs: &[[f32; BUNDLE]; 3],
+        count: usize,
+        max_distance: f32,
+        skip: u32,
+    ) -> u32 {
+        let Some(bvh) = &self.bvh else { return 0 };
+        if !origin.is_finite() {
+            return 0;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
+            return unsafe { occluded_bundle_avx2(bvh, origin, dirs, count, max_distance, skip) };
+        }
+        kernel::occluded_bundle(bvh, origin, dirs, count, max_distance, skip, Portable)
+    }
+
     /// The nearest triangle hit by a ray from `origin` along unit `dir` within `max_distance`,
     /// ignoring triangle `skip` (`u32::MAX` for none). Front and back faces both count.
     #[inline]
@@ -182,6 +210,24 @@ unsafe fn occluded_avx2(bvh: &WideBvh, ray: RayPre, tmax: f32, skip: u32) -> boo
     // SAFETY: the caller guarantees AVX2.
     let k = unsafe { kernel::Avx2::new(ray) };
     kernel::with_stack(bvh.stack_capacity, |s| kernel::occluded(bvh, &k, tmax, skip, s))
+}
+
+/// [`kernel::occluded_bundle`] on the AVX2 lanes.
+///
+/// # Safety
+/// As [`occluded_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn occluded_bundle_avx2(
+    bvh: &WideBvh,
+    origin: Vec3,
+    dirs: &[[f32; BUNDLE]; 3],
+    count: usize,
+    tmax: f32,
+    skip: u32,
+) -> u32 {
+    // SAFETY: the caller guarantees AVX2.
+    kernel::occluded_bundle(bvh, origin, dirs, count, tmax, skip, |r| unsafe { kernel::Avx2::new(r) })
 }
 
 /// [`kernel::closest`] on the AVX2 lanes.

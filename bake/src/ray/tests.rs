@@ -365,3 +365,54 @@ fn batch_queries_match_single_queries() {
         assert_eq!(any[i], closest[i].is_some());
     }
 }
+
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn bundles_match_single_queries_on_both_kernels() {
+    let mut rng = Rng(0x5eed);
+    let mesh = soup(&mut rng, 300);
+    let (a, b) = scene_pair(&[&mesh]);
+    let tris = all_triangles(&[&mesh]);
+    let (mut hit, mut missed) = (0, 0);
+    for k in 0..300 {
+        let o = rng.point(-1.5, 1.5);
+        let mut dirs = [[0.0f32; BUNDLE]; 3];
+        for j in 0..BUNDLE {
+            let d = rng.dir();
+            // Some axis-aligned and -0.0 components, and one non-finite direction now and then.
+            let d = match (k + j) % 11 {
+                0 => Vec3::new(0.0, -0.0, d.z.signum()),
+                1 => Vec3::new(f32::NAN, 0.0, 1.0),
+                _ => d,
+            };
+            for (axis, v) in d.to_array().into_iter().enumerate() {
+                dirs[axis][j] = v;
+            }
+        }
+        let tmax = if k % 3 == 0 { f32::INFINITY } else { rng.range(0.0, 2.0) };
+        let skip = if k % 4 == 0 { (rng.next() * 300.0) as u32 } else { u32::MAX };
+        let count = if k % 5 == 0 { k % BUNDLE } else { BUNDLE };
+        for s in [&a, &b] {
+            let mask = s.occluded_bundle(o, &dirs, count, tmax, skip);
+            assert_eq!(mask >> count, 0, "lanes beyond count stay clear");
+            for j in 0..count {
+                let d = Vec3::new(dirs[0][j], dirs[1][j], dirs[2][j]);
+                let want = s.occluded(o, d, tmax, skip);
+                assert_eq!(mask >> j & 1 != 0, want, "ray {k} lane {j}");
+                if d.is_finite() {
+                    assert_eq!(want, brute_closest(&tris, o, d, tmax, skip).is_some());
+                }
+                if want {
+                    hit += 1
+                } else {
+                    missed += 1
+                }
+            }
+        }
+    }
+    assert!(hit > 100 && missed > 100, "{hit} {missed}");
+    // Non-finite origins and empty scenes hit nothing.
+    let all = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0; BUNDLE], [1.0; BUNDLE]];
+    assert_eq!(a.occluded_bundle(Vec3::new(f32::INFINITY, 0.0, 0.0), &all, BUNDLE, 9.0, u32::MAX), 0);
+    assert_eq!(Scene::new(&[]).occluded_bundle(Vec3::ZERO, &all, BUNDLE, 9.0, u32::MAX), 0);
+}
