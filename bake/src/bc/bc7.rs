@@ -272,6 +272,8 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
 
 use super::Quality;
 
+mod rank;
+
 /// p-bit layout of a mode.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum PBits {
@@ -718,155 +720,6 @@ fn fit_separate_alpha(px: &[[f32; 4]; 16], mode: usize, rotation: u32, isel: u32
     Candidate { mode, partition: 0, rotation, isel, fits: vec![cf, af], err }
 }
 
-/// Estimated error of a partition, summed over its subsets, for palettes of 4 and of 8
-/// entries: each subset's residual off its principal axis, plus the error of snapping its
-/// texels' positions along the axis to that many evenly spaced values between the extreme
-/// positions (the palette of unquantized endpoints at the extremes). The second term is what
-/// ranks partitions of collinear texels (gray or two-colour edges, where every line residual
-/// is zero): there the subsets that gather the extreme values and leave few texels between
-/// them win.
-fn partition_cost(px: &[[f32; 4]; 16], prod: &[[f32; 10]; 16], subsets: usize, partition: usize) -> [f32; 2] {
-    let mut n = [0f32; 3];
-    let mut s1 = [[0f32; 4]; 3];
-    let mut s2 = [[0f32; 10]; 3];
-    let mut sub = [0usize; 16];
-    for (t, p) in px.iter().enumerate() {
-        let s = subset_of(subsets, partition, t);
-        sub[t] = s;
-        n[s] += 1.0;
-        for a in 0..4 {
-            s1[s][a] += p[a];
-        }
-        for k in 0..10 {
-            s2[s][k] += prod[t][k];
-        }
-    }
-    let mut mean = [[0f32; 4]; 3];
-    let mut axis = [[0f32; 4]; 3];
-    let mut total = [0f32; 2];
-    for s in 0..subsets {
-        if n[s] == 0.0 {
-            continue;
-        }
-        let mut cov = [[0f32; 4]; 4];
-        let mut trace = 0.0;
-        let mut k = 0;
-        for a in 0..4 {
-            mean[s][a] = s1[s][a] / n[s];
-            for b in a..4 {
-                cov[a][b] = s2[s][k] - s1[s][a] * s1[s][b] / n[s];
-                cov[b][a] = cov[a][b];
-                k += 1;
-            }
-            trace += cov[a][a];
-        }
-        // A subset of constant alpha (every opaque block) has an all-zero alpha row: the
-        // eigenvector of the 3×3 colour part is then the same, for 9 products a step
-        // instead of 16.
-        let (v, lambda) = if cov[3] == [0.0; 4] { rank_axis::<3>(&cov) } else { rank_axis::<4>(&cov) };
-        axis[s] = v;
-        let residual = (trace - lambda).max(0.0);
-        total[0] += residual;
-        total[1] += residual;
-    }
-    let mut proj = [0f32; 16];
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for (t, p) in px.iter().enumerate() {
-        let s = sub[t];
-        let mut d = 0.0;
-        for a in 0..4 {
-            d += (p[a] - mean[s][a]) * axis[s][a];
-        }
-        proj[t] = d;
-        lo[s] = lo[s].min(d);
-        hi[s] = hi[s].max(d);
-    }
-    for (k, levels) in [3.0f32, 7.0].into_iter().enumerate() {
-        let mut step = [0f32; 3];
-        let mut inv = [0f32; 3];
-        for s in 0..subsets {
-            let range = hi[s] - lo[s];
-            if range > 0.0 {
-                step[s] = range / levels;
-                inv[s] = levels / range;
-            }
-        }
-        for t in 0..16 {
-            let s = sub[t];
-            let u = (proj[t] - lo[s]) * inv[s];
-            // u >= 0: rounding by truncation of u + 0.5 (no call to `round` on SSE2).
-            let f = (u - (u + 0.5) as i32 as f32) * step[s];
-            total[k] += f * f;
-        }
-    }
-    total
-}
-
-/// The ranking costs of each of the first `count` partitions (for 4- and 8-entry palettes).
-fn partition_costs(px: &[[f32; 4]; 16], subsets: usize, count: usize) -> Vec<[f32; 2]> {
-    // The ten channel products of each texel, once for all partitions.
-    let prod: [[f32; 10]; 16] = px.map(|p| {
-        let mut q = [0f32; 10];
-        let mut k = 0;
-        for a in 0..4 {
-            for b in a..4 {
-                q[k] = p[a] * p[b];
-                k += 1;
-            }
-        }
-        q
-    });
-    (0..count).map(|p| partition_cost(px, &prod, subsets, p)).collect()
-}
-
-/// Principal axis and eigenvalue for the partition ranking: four power-iteration steps
-/// scaled by the largest component (one division a step instead of a square root and four),
-/// then the Rayleigh quotient.
-/// `NC` channels (3 or 4): a constant bound, so the loops unroll.
-#[inline(always)]
-fn rank_axis<const NC: usize>(cov: &[[f32; 4]; 4]) -> ([f32; 4], f32) {
-    let nc = NC;
-    let mut big = 0;
-    for c in 0..nc {
-        if cov[c][c] > cov[big][big] {
-            big = c;
-        }
-    }
-    let mut v = [0f32; 4];
-    for c in 0..nc {
-        v[c] = cov[c][big];
-    }
-    if v.iter().all(|&a| a == 0.0) {
-        return ([1.0, 0.0, 0.0, 0.0], 0.0);
-    }
-    for _ in 0..4 {
-        let mut w = [0f32; 4];
-        for a in 0..nc {
-            for b in 0..nc {
-                w[a] += cov[a][b] * v[b];
-            }
-        }
-        let m = w.iter().fold(0f32, |m, c| m.max(c.abs()));
-        if m < 1e-12 {
-            break;
-        }
-        let inv = 1.0 / m;
-        v = w.map(|c| c * inv);
-    }
-    let (mut vv, mut vcv) = (0f32, 0f32);
-    for a in 0..nc {
-        let mut w = 0.0;
-        for b in 0..nc {
-            w += cov[a][b] * v[b];
-        }
-        vcv += v[a] * w;
-        vv += v[a] * v[a];
-    }
-    let norm = vv.sqrt().max(1e-12);
-    (v.map(|c| c / norm), vcv / vv.max(1e-24))
-}
-
 /// The `k` partitions with the lowest cost for a palette of `entries` (4 or 8) entries
 /// (ties: lower number first).
 fn best_partitions(costs: &[[f32; 2]], entries: usize, k: usize) -> Vec<usize> {
@@ -1074,7 +927,7 @@ fn encode_constant(c: [u8; 4]) -> [u8; 16] {
 /// then the best candidate is polished. Best: every mode, every rotation and index
 /// selection of modes 4/5, the 12 (two subsets) and 6 (three subsets) best-ranked
 /// partitions of each partitioned mode, more refits, and the three best candidates
-/// polished. Partitions are ranked per mode by `partition_cost` for the mode's palette
+/// polished. Partitions are ranked per mode by `rank::partition_costs` for the mode's palette
 /// size. Constant blocks are exact (mode 5).
 pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     if px.iter().all(|p| *p == px[0]) {
@@ -1091,7 +944,8 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     };
     let mut cands: Vec<Candidate> = Vec::new();
     cands.push(fit_partitioned(&x, 6, 0, iters, alpha_penalty));
-    let costs2 = if k2 > 0 { partition_costs(&x, 2, 64) } else { Vec::new() };
+    let moments = rank::Moments::new(&x);
+    let costs2 = if k2 > 0 { rank::partition_costs(&moments, 2, opaque) } else { [[0.0; 2]; 64] };
     // Modes 1 (3-bit indices) and 3, 7 (2-bit) rank the same 64 partitions by their palette size.
     let (p8, p4) = (best_partitions(&costs2, 8, k2), best_partitions(&costs2, 4, k2));
     if opaque || quality == Quality::Best {
@@ -1105,7 +959,7 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
         }
         if k3 > 0 {
             // Mode 0 uses the first 16 of mode 2's 64 three-subset partitions: rank them once.
-            let costs3 = partition_costs(&x, 3, 64);
+            let costs3 = rank::partition_costs(&moments, 3, opaque);
             for p in best_partitions(&costs3, 4, k3) {
                 cands.push(fit_partitioned(&x, 2, p, iters, alpha_penalty));
             }
