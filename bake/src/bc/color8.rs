@@ -222,6 +222,193 @@ impl Lane for F8 {
     }
 }
 
+/// Eight `f32` lanes in one AVX register, for the AVX2 build: one instruction per operation
+/// (LLVM's auto-vectorizer turned [`F8`]'s per-lane loops into transposes in places: the
+/// texel conversion, the candidate selection). The same IEEE operations as [`F8`], so the
+/// same bits: `min`/`max` return the second operand on NaN as `minps`/`maxps` do, `select`
+/// reads all-ones or zero masks.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::Lane;
+    use std::arch::x86_64::*;
+
+    /// Eight lanes in a `__m256`. Only created inside `kernel_group`'s AVX2 function, which
+    /// runs only where [`super::wide_kernel_available`] said the CPU has AVX2; that is what
+    /// makes the `unsafe` intrinsic calls below sound.
+    #[derive(Clone, Copy)]
+    pub(super) struct W8(pub(super) __m256);
+
+    macro_rules! w8_binop {
+        ($tr:ident, $f:ident, $op:ident) => {
+            impl std::ops::$tr for W8 {
+                type Output = W8;
+                #[inline(always)]
+                fn $f(self, o: W8) -> W8 {
+                    // SAFETY: see `W8`.
+                    unsafe { W8($op(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    w8_binop!(Add, add, _mm256_add_ps);
+    w8_binop!(Sub, sub, _mm256_sub_ps);
+    w8_binop!(Mul, mul, _mm256_mul_ps);
+    w8_binop!(Div, div, _mm256_div_ps);
+
+    impl Lane for W8 {
+        /// All ones or zero per lane.
+        type Mask = __m256;
+        #[inline(always)]
+        fn splat(v: f32) -> Self {
+            // SAFETY: see `W8`.
+            unsafe { W8(_mm256_set1_ps(v)) }
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> __m256 {
+            // SAFETY: see `W8`. Ordered, quiet: false on NaN, as `<`.
+            unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn and(a: __m256, b: __m256) -> __m256 {
+            // SAFETY: see `W8`.
+            unsafe { _mm256_and_ps(a, b) }
+        }
+        #[inline(always)]
+        fn select(m: __m256, a: Self, b: Self) -> Self {
+            // SAFETY: see `W8`.
+            unsafe { W8(_mm256_blendv_ps(b.0, a.0, m)) }
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            // SAFETY: see `W8`. `minps` gives the second operand unless `self < o`.
+            unsafe { W8(_mm256_min_ps(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // SAFETY: see `W8`. `maxps` gives the second operand unless `self > o`.
+            unsafe { W8(_mm256_max_ps(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            // SAFETY: see `W8`.
+            unsafe { W8(_mm256_and_ps(self.0, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX)))) }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: see `W8`.
+            unsafe { W8(_mm256_sqrt_ps(self.0)) }
+        }
+        #[inline(always)]
+        fn floor_clamped(self) -> Self {
+            // SAFETY: see `W8`. `floor`: the same as `floor_clamped`'s truncation on 0..=256.
+            unsafe { W8(_mm256_round_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
+        }
+    }
+
+    /// The kernel's texels from `px` (RGB bytes of each lane's texel, little-endian RGBA):
+    /// `x[t][k]` = channel `k` of texel `t`, one block per lane.
+    #[inline(always)]
+    pub(super) fn texels(px: &[[u32; super::LANES]; 16]) -> [[W8; 3]; 16] {
+        // SAFETY: see `W8`; `px[t]` is 32 bytes.
+        unsafe {
+            let m = _mm256_set1_epi32(255);
+            let mut x = [std::mem::MaybeUninit::<[W8; 3]>::uninit(); 16];
+            for t in 0..16 {
+                let v = _mm256_loadu_si256(px[t].as_ptr().cast());
+                x[t].write([
+                    W8(_mm256_cvtepi32_ps(_mm256_and_si256(v, m))),
+                    W8(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<8>(v), m))),
+                    W8(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<16>(v), m))),
+                ]);
+            }
+            // Every element was written above.
+            std::mem::transmute::<[std::mem::MaybeUninit<[W8; 3]>; 16], [[W8; 3]; 16]>(x)
+        }
+    }
+
+    /// The blocks of the kernel's result: the bytes of `super::pack(super::outputs(..))`,
+    /// with the index bits put together in integers (a byte table maps positions to indices).
+    #[inline(always)]
+    pub(super) fn blocks((w0, w1, pos): (W8, W8, [W8; 16])) -> [[u8; 8]; super::LANES] {
+        // SAFETY: see `W8`; each store is 32 bytes into a `[u32; 8]`.
+        unsafe {
+            let lut = _mm256_setr_epi8(
+                0, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+                0,
+            );
+            let mut bits = _mm256_setzero_si256();
+            for p in pos.iter().rev() {
+                // Exact integers 0..=3 in every lane's low byte (zero above it, and entry 0 is 0).
+                let idx = _mm256_shuffle_epi8(lut, _mm256_cvttps_epi32(p.0));
+                bits = _mm256_or_si256(_mm256_slli_epi32::<2>(bits), idx);
+            }
+            // The words are exact integers below 2^16, so truncation gives them exactly.
+            let words = _mm256_or_si256(
+                _mm256_cvttps_epi32(w0.0),
+                _mm256_slli_epi32::<16>(_mm256_cvttps_epi32(w1.0)),
+            );
+            let (mut w, mut b) = ([0u32; super::LANES], [0u32; super::LANES]);
+            _mm256_storeu_si256(w.as_mut_ptr().cast(), words);
+            _mm256_storeu_si256(b.as_mut_ptr().cast(), bits);
+            let mut out = [[0u8; 8]; super::LANES];
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = (w[l] as u64 | (b[l] as u64) << 32).to_le_bytes();
+            }
+            out
+        }
+    }
+
+    /// `super::gather_full` in AVX2: each image row of the eight blocks (32 texels) is
+    /// transposed in registers, and the classification is two vector reductions.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `src` must hold `3 * pitch + 128` bytes.
+    #[target_feature(enable = "avx,avx2")]
+    pub(super) unsafe fn gather_full(
+        src: &[u8],
+        pitch: usize,
+        cut: Option<u32>,
+        px: &mut [[u32; super::LANES]; 16],
+    ) -> (u8, u8) {
+        // Lanes 0..8 of the unpacked rows hold blocks 0, 2, 4, 6, 1, 3, 5, 7.
+        let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+        for y in 0..4 {
+            let p = src.as_ptr().add(y * pitch).cast::<__m256i>();
+            let (a, b) = (_mm256_loadu_si256(p), _mm256_loadu_si256(p.add(1)));
+            let (c, d) = (_mm256_loadu_si256(p.add(2)), _mm256_loadu_si256(p.add(3)));
+            let (ab0, ab1) = (_mm256_unpacklo_epi32(a, b), _mm256_unpackhi_epi32(a, b));
+            let (cd0, cd1) = (_mm256_unpacklo_epi32(c, d), _mm256_unpackhi_epi32(c, d));
+            let cols = [
+                _mm256_unpacklo_epi64(ab0, cd0),
+                _mm256_unpackhi_epi64(ab0, cd0),
+                _mm256_unpacklo_epi64(ab1, cd1),
+                _mm256_unpackhi_epi64(ab1, cd1),
+            ];
+            for (x, col) in cols.into_iter().enumerate() {
+                let v = _mm256_permutevar8x32_epi32(col, order);
+                _mm256_storeu_si256(px[y * 4 + x].as_mut_ptr().cast(), v);
+            }
+        }
+        let first = _mm256_loadu_si256(px[0].as_ptr().cast());
+        let rgb = _mm256_set1_epi32(0xFF_FFFF);
+        let (mut diff, mut least) = (_mm256_setzero_si256(), first);
+        for t in 1..16 {
+            let v = _mm256_loadu_si256(px[t].as_ptr().cast());
+            diff = _mm256_or_si256(diff, _mm256_and_si256(_mm256_xor_si256(v, first), rgb));
+            // The smallest texel word has the smallest alpha (its top byte).
+            least = _mm256_min_epu32(least, v);
+        }
+        let lanes = |m: __m256i| _mm256_movemask_ps(_mm256_castsi256_ps(m)) as u8;
+        let uniform = lanes(_mm256_cmpeq_epi32(diff, _mm256_setzero_si256()));
+        let cut_out = match cut {
+            // Alpha and the cutoff are at most 255: a signed compare is exact.
+            Some(c) => lanes(_mm256_cmpgt_epi32(_mm256_set1_epi32(c as i32), _mm256_srli_epi32::<24>(least))),
+            None => 0,
+        };
+        (uniform, cut_out)
+    }
+}
+
 /// `[f(0), f(1), f(2)]`, inlined (`array::map` and `from_fn` are not always, and outside
 /// the AVX2 function their code is not AVX2).
 #[inline(always)]
@@ -329,10 +516,10 @@ fn least_squares<L: Lane>(c: &Cand<L>) -> ([L; 3], [L; 3], L::Mask) {
     (fa, fb, ok)
 }
 
-/// Encodes the blocks in the lanes of `x` (texel `t`, channel `k`, 0–255): the words c0, c1
-/// and the low and high 16 bits of the index bits, as exact integers (see [`pack`]).
+/// Encodes the blocks in the lanes of `x` (texel `t`, channel `k`, 0–255): the words c0 ≥ c1
+/// (exact integers) and each texel's position on c0 → c1 (0–3), see [`outputs`].
 #[inline(always)]
-fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> [L; 4] {
+fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
     let zero = L::splat(0.0);
     let mut sum = [zero; 3];
     for t in 0..16 {
@@ -406,14 +593,21 @@ fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> [L; 4] {
         best.skk = L::select(take, c.skk, best.skk);
         best.g = v3(|k| L::select(take, c.g[k], best.g[k]));
     }
-    // BC1 index of position p: 0 → 0, 1 → 2, 2 → 3, 3 → 1; two bits per texel, summed as
-    // two exact 16-bit halves.
+    (best.w0, best.w1, best.pos)
+}
+
+/// The kernel's result as four exact integers per lane: the words c0, c1 and the low and
+/// high 16 bits of the index bits (BC1 index of position p: 0 → 0, 1 → 2, 2 → 3, 3 → 1; two
+/// bits per texel), see [`pack`].
+#[inline(always)]
+fn outputs<L: Lane>((w0, w1, pos): (L, L, [L; 16])) -> [L; 4] {
+    let zero = L::splat(0.0);
     let (one, three, two_and_half) = (L::splat(1.0), L::splat(3.0), L::splat(2.5));
     let mut bits = [zero; 2];
     for h in 0..2 {
         let mut scale = one;
         for t in h * 8..h * 8 + 8 {
-            let p = best.pos[t];
+            let p = pos[t];
             let idx = p + one
                 - L::select(two_and_half.lt(p), three, zero)
                 - L::select(p.lt(L::splat(0.5)), one, zero);
@@ -421,7 +615,7 @@ fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> [L; 4] {
             scale = scale * L::splat(4.0);
         }
     }
-    [best.w0, best.w1, bits[0], bits[1]]
+    [w0, w1, bits[0], bits[1]]
 }
 
 /// Packs one block from the kernel's outputs: the words c0, c1 and the low and high 16 bits
@@ -447,7 +641,7 @@ fn refines(quality: Quality) -> usize {
 /// lanes (the same bits as its lane in a group).
 pub fn encode_block_reference(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 8] {
     let x: [[f32; 3]; 16] = px.map(|p| [p[0] as f32, p[1] as f32, p[2] as f32]);
-    pack(kernel(&x, refines(quality)))
+    pack(outputs(kernel(&x, refines(quality))))
 }
 
 /// Encodes up to [`LANES`] opaque blocks given as RGBA texels (`px[t][l]`: texel `t` of lane
@@ -463,7 +657,7 @@ fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, wide: bool) -> [[u8; 
                 }
             }
         }
-        let o = kernel(&x, refines);
+        let o = outputs(kernel(&x, refines));
         let mut out = [[0u8; 8]; LANES];
         for l in 0..LANES {
             out[l] = pack([o[0].0[l], o[1].0[l], o[2].0[l], o[3].0[l]]);
@@ -473,7 +667,7 @@ fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, wide: bool) -> [[u8; 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
     unsafe fn wide_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
-        body(px, refines)
+        avx::blocks(kernel(&avx::texels(px), refines))
     }
 
     fn portable_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
@@ -487,6 +681,51 @@ fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, wide: bool) -> [[u8; 
     }
     let _ = wide;
     portable_body(px, n)
+}
+
+/// Per lane of `px`, as bit masks: whether the block's 16 texels have one RGB colour, and
+/// whether any texel's alpha is below `cut`.
+fn classify(px: &[[u32; LANES]; 16], cut: Option<u32>) -> (u8, u8) {
+    let (mut uniform, mut cut_out) = (0u8, 0u8);
+    for l in 0..LANES {
+        if (1..16).all(|t| (px[t][l] ^ px[0][l]) & 0xFF_FFFF == 0) {
+            uniform |= 1 << l;
+        }
+        if cut.is_some_and(|c| (0..16).any(|t| px[t][l] >> 24 < c)) {
+            cut_out |= 1 << l;
+        }
+    }
+    (uniform, cut_out)
+}
+
+/// Reads [`LANES`] whole blocks side by side into `px` (texel `t` of lane `l` at `px[t][l]`)
+/// from `src` (the first block's top-left texel first, rows `pitch` bytes apart) and
+/// [`classify`]s them; AVX2 when `wide`.
+fn gather_full(
+    src: &[u8],
+    pitch: usize,
+    cut: Option<u32>,
+    wide: bool,
+    px: &mut [[u32; LANES]; 16],
+) -> (u8, u8) {
+    assert!(src.len() >= 3 * pitch + LANES * 16, "four rows of {LANES} blocks");
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`);
+        // the assert above bounds every read.
+        return unsafe { avx::gather_full(src, pitch, cut, px) };
+    }
+    let _ = wide;
+    for y in 0..4 {
+        let row = &src[y * pitch..y * pitch + LANES * 16];
+        for l in 0..LANES {
+            for x in 0..4 {
+                let i = (l * 4 + x) * 4;
+                px[y * 4 + x][l] = u32::from_le_bytes([row[i], row[i + 1], row[i + 2], row[i + 3]]);
+            }
+        }
+    }
+    classify(px, cut)
 }
 
 /// Encodes the colour blocks of block row `by` of an RGBA8 level (`width × height`, rows
@@ -511,43 +750,32 @@ pub fn encode_row(
     let bw = width.div_ceil(4);
     let cut = if mode.four_only { None } else { mode.alpha_cutoff.map(u32::from) };
     let full_rows = by * 4 + 4 <= height;
-    let texel = |x: usize, y: usize| {
-        let o = (y * width + x) * 4;
-        u32::from_le_bytes([rgba[o], rgba[o + 1], rgba[o + 2], rgba[o + 3]])
-    };
+    let texel =
+        |i: usize| u32::from_le_bytes([rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2], rgba[4 * i + 3]]);
     // The last constant block's colour and code (no colour has bit 24 set: none yet).
     let mut last_flat = (1u32 << 24, [0u8; 8]);
     let mut bx0 = 0;
     while bx0 < bw {
         let n = LANES.min(bw - bx0);
         let mut px = [[0u32; LANES]; 16];
-        if full_rows && (bx0 + LANES) * 4 <= width {
+        let (uniform, cut_out) = if full_rows && (bx0 + LANES) * 4 <= width {
+            let o = (by * 4 * width + bx0 * 4) * 4;
+            gather_full(&rgba[o..], width * 4, cut, wide, &mut px)
+        } else {
+            // Lanes past the row's end stay black (their output is dropped).
             for y in 0..4 {
-                let o = ((by * 4 + y) * width + bx0 * 4) * 4;
-                let row = &rgba[o..o + LANES * 16];
-                for l in 0..LANES {
+                let row = (by * 4 + y).min(height - 1) * width;
+                for l in 0..n {
                     for x in 0..4 {
-                        let i = (l * 4 + x) * 4;
-                        px[y * 4 + x][l] = u32::from_le_bytes([row[i], row[i + 1], row[i + 2], row[i + 3]]);
+                        px[y * 4 + x][l] = texel(((bx0 + l) * 4 + x).min(width - 1) + row);
                     }
                 }
             }
-        } else {
-            // Lanes past the row's end repeat its last block (their output is dropped).
-            for l in 0..LANES {
-                let bx = (bx0 + l).min(bw - 1);
-                for t in 0..16 {
-                    px[t][l] = texel((bx * 4 + t % 4).min(width - 1), (by * 4 + t / 4).min(height - 1));
-                }
-            }
-        }
+            classify(&px, cut)
+        };
         // Per lane: 0 = the kernel's block, 1 = constant colour, 2 = cut-out (scalar encoder).
-        let mut kind = [0u8; LANES];
-        for l in 0..n {
-            let uniform = (1..16).all(|t| (px[t][l] ^ px[0][l]) & 0xFF_FFFF == 0);
-            let cut_out = cut.is_some_and(|c| (0..16).any(|t| px[t][l] >> 24 < c));
-            kind[l] = if cut_out { 2 } else { uniform as u8 };
-        }
+        let kind: [u8; LANES] =
+            std::array::from_fn(|l| if cut_out >> l & 1 != 0 { 2 } else { uniform >> l & 1 });
         // Flat areas: no kernel call when no lane needs it.
         let enc = if kind[..n].contains(&0) { kernel_group(&px, quality, wide) } else { [[0; 8]; LANES] };
         for l in 0..n {
