@@ -297,7 +297,7 @@ struct Spec {
 }
 
 /// A fitted subset: stored endpoint fields, p-bits, indices of its texels, error.
-#[derive(Clone)]
+#[derive(Clone, Copy)]
 struct Fit {
     q: [[u32; 4]; 2],
     p: [u32; 2],
@@ -653,9 +653,26 @@ struct Candidate {
     partition: usize,
     rotation: u32,
     isel: u32,
-    /// Colour (or RGBA) fits per subset; for modes 4/5 `fits[1]` is the scalar channel.
-    fits: Vec<Fit>,
+    /// Colour (or RGBA) fits per subset (the first `subsets`); for modes 4/5 `fits[1]` is
+    /// the scalar channel.
+    fits: [Fit; 3],
     err: f32,
+}
+
+/// The unused fits of a [`Candidate`].
+const NO_FIT: Fit = Fit { q: [[0; 4]; 2], p: [0; 2], idx: [0; 16], err: 0.0 };
+
+/// Up to 16 texels (a subset's, in texel order).
+struct Texels {
+    x: [[f32; 4]; 16],
+    n: usize,
+}
+
+impl std::ops::Deref for Texels {
+    type Target = [[f32; 4]];
+    fn deref(&self) -> &[[f32; 4]] {
+        &self.x[..self.n]
+    }
 }
 
 fn spec_of(mode: usize, opaque: bool) -> Spec {
@@ -674,8 +691,15 @@ fn spec_of(mode: usize, opaque: bool) -> Spec {
 }
 
 /// Texels of subset `s` of a partition.
-fn subset_texels(px: &[[f32; 4]; 16], subsets: usize, partition: usize, s: usize) -> Vec<[f32; 4]> {
-    (0..16).filter(|&t| subset_of(subsets, partition, t) == s).map(|t| px[t]).collect()
+fn subset_texels(px: &[[f32; 4]; 16], subsets: usize, partition: usize, s: usize) -> Texels {
+    let mut out = Texels { x: [[0.0; 4]; 16], n: 0 };
+    for (t, p) in px.iter().enumerate() {
+        if subset_of(subsets, partition, t) == s {
+            out.x[out.n] = *p;
+            out.n += 1;
+        }
+    }
+    out
 }
 
 /// Fits a partitioned mode (0, 1, 2, 3, 6, 7) for one partition.
@@ -688,13 +712,12 @@ fn fit_partitioned(
 ) -> Candidate {
     let mi = MODES[mode];
     let spec = spec_of(mode, alpha_penalty == 0.0);
-    let mut fits = Vec::with_capacity(mi.subsets);
+    let mut fits = [NO_FIT; 3];
     let mut err = if spec.nc == 3 { alpha_penalty } else { 0.0 };
-    for s in 0..mi.subsets {
+    for (s, fit) in fits.iter_mut().enumerate().take(mi.subsets) {
         let x = subset_texels(px, mi.subsets, partition, s);
-        let f = fit_subset(&spec, &x, iters);
-        err += f.err;
-        fits.push(f);
+        *fit = fit_subset(&spec, &x, iters);
+        err += fit.err;
     }
     Candidate { mode, partition, rotation: 0, isel: 0, fits, err }
 }
@@ -709,24 +732,51 @@ fn fit_separate_alpha(px: &[[f32; 4]; 16], mode: usize, rotation: u32, isel: u32
         }
         p
     };
-    let x: Vec<[f32; 4]> = px.iter().map(rot).collect();
+    let x: [[f32; 4]; 16] = std::array::from_fn(|t| rot(&px[t]));
     let (ci, ai) = if isel == 0 { (mi.index_bits, mi.index2_bits) } else { (mi.index2_bits, mi.index_bits) };
     let cspec = Spec { nc: 3, bits: [mi.color_bits; 4], pbits: PBits::None, ibits: ci, aw: 1.0 };
     let aspec = Spec { nc: 1, bits: [mi.alpha_bits; 4], pbits: PBits::None, ibits: ai, aw: 1.0 };
     let cf = fit_subset(&cspec, &x, iters);
-    let ax: Vec<[f32; 4]> = x.iter().map(|p| [p[3], 0.0, 0.0, 0.0]).collect();
+    let ax: [[f32; 4]; 16] = x.map(|p| [p[3], 0.0, 0.0, 0.0]);
     let af = fit_subset(&aspec, &ax, iters);
     let err = cf.err + af.err;
-    Candidate { mode, partition: 0, rotation, isel, fits: vec![cf, af], err }
+    Candidate { mode, partition: 0, rotation, isel, fits: [cf, af, NO_FIT], err }
 }
 
 /// The `k` partitions with the lowest cost for a palette of `entries` (4 or 8) entries
 /// (ties: lower number first).
-fn best_partitions(costs: &[[f32; 2]], entries: usize, k: usize) -> Vec<usize> {
+fn best_partitions(costs: &[[f32; 2]], entries: usize, k: usize) -> Picks {
     let e = (entries == 8) as usize;
-    let mut order: Vec<(f32, usize)> = costs.iter().enumerate().map(|(p, c)| (c[e], p)).collect();
-    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    order.into_iter().take(k).map(|(_, p)| p).collect()
+    let k = k.min(MAX_PICKS);
+    let mut top = [(0f32, 0u8); MAX_PICKS];
+    let mut n = 0;
+    for (p, c) in costs.iter().enumerate() {
+        let c = c[e];
+        // After every entry of equal cost (lower partition numbers first).
+        let at = top[..n].iter().position(|&(t, _)| t.total_cmp(&c).is_gt()).unwrap_or(n);
+        if at < k {
+            n = (n + 1).min(k);
+            top.copy_within(at..n - 1, at + 1);
+            top[at] = (c, p as u8);
+        }
+    }
+    Picks { p: top.map(|(_, p)| p), n }
+}
+
+/// Most partitions [`best_partitions`] picks.
+const MAX_PICKS: usize = 12;
+
+/// Partition numbers, best first.
+#[derive(Clone, Copy)]
+struct Picks {
+    p: [u8; MAX_PICKS],
+    n: usize,
+}
+
+impl Picks {
+    fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        self.p[..self.n].iter().map(|&p| p as usize)
+    }
 }
 
 /// Refines a candidate's fits with [`polish`].
@@ -741,21 +791,21 @@ fn polish_candidate(px: &[[f32; 4]; 16], c: &Candidate, rounds: usize, alpha_pen
             }
             p
         };
-        let x: Vec<[f32; 4]> = px.iter().map(rot).collect();
+        let x: [[f32; 4]; 16] = std::array::from_fn(|t| rot(&px[t]));
         let (ci, ai) =
             if c.isel == 0 { (mi.index_bits, mi.index2_bits) } else { (mi.index2_bits, mi.index_bits) };
         let cspec = Spec { nc: 3, bits: [mi.color_bits; 4], pbits: PBits::None, ibits: ci, aw: 1.0 };
         let aspec = Spec { nc: 1, bits: [mi.alpha_bits; 4], pbits: PBits::None, ibits: ai, aw: 1.0 };
-        let ax: Vec<[f32; 4]> = x.iter().map(|p| [p[3], 0.0, 0.0, 0.0]).collect();
-        out.fits[0] = polish(&cspec, &x, c.fits[0].clone(), rounds);
-        out.fits[1] = polish(&aspec, &ax, c.fits[1].clone(), rounds);
+        let ax: [[f32; 4]; 16] = x.map(|p| [p[3], 0.0, 0.0, 0.0]);
+        out.fits[0] = polish(&cspec, &x, c.fits[0], rounds);
+        out.fits[1] = polish(&aspec, &ax, c.fits[1], rounds);
         out.err = out.fits[0].err + out.fits[1].err;
     } else {
         let spec = spec_of(c.mode, alpha_penalty == 0.0);
         out.err = if spec.nc == 3 { alpha_penalty } else { 0.0 };
         for s in 0..mi.subsets {
             let x = subset_texels(px, mi.subsets, c.partition, s);
-            out.fits[s] = polish(&spec, &x, c.fits[s].clone(), rounds);
+            out.fits[s] = polish(&spec, &x, c.fits[s], rounds);
             out.err += out.fits[s].err;
         }
     }
@@ -791,7 +841,7 @@ fn fix_anchor(f: &mut Fit, ibits: u32, anchor_pos: usize, members: &[usize]) {
 /// Serialises a candidate.
 fn pack(c: &Candidate) -> [u8; 16] {
     let mi = MODES[c.mode];
-    let mut fits = c.fits.clone();
+    let mut fits = c.fits;
     let mut w = Writer(0, 0);
     w.put(1 << c.mode, c.mode as u32 + 1);
     w.put(c.partition as u32, mi.partition_bits);
@@ -828,8 +878,8 @@ fn pack(c: &Candidate) -> [u8; 16] {
     }
     // Re-index each fit by texel, then fix anchors.
     let mut by_texel: Vec<Fit> = Vec::with_capacity(mi.subsets);
-    for (s, f) in fits.iter().enumerate() {
-        let mut g = f.clone();
+    for (s, f) in fits.iter().enumerate().take(mi.subsets) {
+        let mut g = *f;
         g.idx = [0; 16];
         for (k, &t) in members[s].iter().enumerate() {
             g.idx[t] = f.idx[k];
@@ -917,7 +967,7 @@ fn encode_constant(c: [u8; 4]) -> [u8; 16] {
     };
     let fit_a =
         Fit { q: [[c[3] as u32, 0, 0, 0], [c[3] as u32, 0, 0, 0]], p: [0; 2], idx: [0; 16], err: 0.0 };
-    pack(&Candidate { mode: 5, partition: 0, rotation: 0, isel: 0, fits: vec![fit_c, fit_a], err: 0.0 })
+    pack(&Candidate { mode: 5, partition: 0, rotation: 0, isel: 0, fits: [fit_c, fit_a, NO_FIT], err: 0.0 })
 }
 
 /// Encodes one BC7 block from 16 RGBA8 texels (row-major).
@@ -942,34 +992,34 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
         Quality::Normal => (2, 4, 2, 2, 1, 4),
         Quality::Best => (3, 12, 6, 6, 3, 16),
     };
-    let mut cands: Vec<Candidate> = Vec::new();
+    let mut cands: Vec<Candidate> = Vec::with_capacity(24);
     cands.push(fit_partitioned(&x, 6, 0, iters, alpha_penalty));
     let moments = rank::Moments::new(&x);
     let costs2 = if k2 > 0 { rank::partition_costs(&moments, 2, opaque) } else { [[0.0; 2]; 64] };
     // Modes 1 (3-bit indices) and 3, 7 (2-bit) rank the same 64 partitions by their palette size.
     let (p8, p4) = (best_partitions(&costs2, 8, k2), best_partitions(&costs2, 4, k2));
     if opaque || quality == Quality::Best {
-        for &p in &p8 {
+        for p in p8.iter() {
             cands.push(fit_partitioned(&x, 1, p, iters, alpha_penalty));
         }
         if quality != Quality::Fast {
-            for &p in &p4 {
+            for p in p4.iter() {
                 cands.push(fit_partitioned(&x, 3, p, iters, alpha_penalty));
             }
         }
         if k3 > 0 {
             // Mode 0 uses the first 16 of mode 2's 64 three-subset partitions: rank them once.
             let costs3 = rank::partition_costs(&moments, 3, opaque);
-            for p in best_partitions(&costs3, 4, k3) {
+            for p in best_partitions(&costs3, 4, k3).iter() {
                 cands.push(fit_partitioned(&x, 2, p, iters, alpha_penalty));
             }
-            for p in best_partitions(&costs3[..16], 8, k0) {
+            for p in best_partitions(&costs3[..16], 8, k0).iter() {
                 cands.push(fit_partitioned(&x, 0, p, iters, alpha_penalty));
             }
         }
     }
     if !opaque {
-        for &p in &p4 {
+        for p in p4.iter() {
             cands.push(fit_partitioned(&x, 7, p, iters, alpha_penalty));
         }
     }
@@ -983,9 +1033,20 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
             }
         }
     }
-    cands.sort_by(|a, b| a.err.total_cmp(&b.err));
-    let mut best = cands[0].clone();
-    for c in cands.iter().take(polish_n) {
+    // The `polish_n` (at least one) lowest errors, in order (ties: the earlier candidate).
+    let mut order: [usize; 3] = [0; 3];
+    let keep = polish_n.clamp(1, 3);
+    let mut n = 0;
+    for (i, c) in cands.iter().enumerate() {
+        let at = order[..n].iter().position(|&o| cands[o].err.total_cmp(&c.err).is_gt()).unwrap_or(n);
+        if at < keep {
+            n = (n + 1).min(keep);
+            order.copy_within(at..n - 1, at + 1);
+            order[at] = i;
+        }
+    }
+    let mut best = cands[order[0]].clone();
+    for c in order[..n].iter().take(polish_n).map(|&o| &cands[o]) {
         let p = polish_candidate(&x, c, rounds, alpha_penalty);
         if p.err < best.err {
             best = p;
