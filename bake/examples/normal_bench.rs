@@ -7,8 +7,10 @@
 //!
 //! ```sh
 //! cargo run --release -p kiln-bake --example normal_bench -- [--runs 3] [--with-512] [--svg out.svg]
-//!     [--only <pair>] [--res <size>] [--spp <n>] [--time-only]
+//!     [--only <pair>] [--res <size>] [--spp <n>] [--time-only] [--hash]
 //! ```
+//! `--hash` also prints a hash of each map's float bits, to check that a change keeps the output
+//! identical.
 //! Prints a Markdown table (the BENCHMARKS.md section) and optionally writes an SVG chart of time
 //! against mean angular error.
 
@@ -78,6 +80,13 @@ const PAIRS: &[Pair] = &[
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// FNV-1a over the map's f32 bits.
+fn map_hash(img: &Image) -> u64 {
+    img.data
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, v| (h ^ v.to_bits() as u64).wrapping_mul(0x100_0000_01b3))
 }
 
 fn quantize16(img: &Image) -> Image {
@@ -191,6 +200,7 @@ fn main() {
     let with_512 = args.iter().any(|a| a == "--with-512");
     // Bakes only, without the verifier's closest-point tree and checks (for profilers).
     let time_only = args.iter().any(|a| a == "--time-only");
+    let hash = args.iter().any(|a| a == "--hash");
     let only = args.iter().position(|a| a == "--only").and_then(|i| args.get(i + 1)).cloned();
     let only_res: Option<u32> =
         args.iter().position(|a| a == "--res").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok());
@@ -249,6 +259,9 @@ fn main() {
                     last = Some(baked);
                 }
                 let baked = last.expect("at least one run");
+                if hash {
+                    eprintln!("{} {res}² {spp} spp: map hash {:016x}", pair.case, map_hash(&baked.normal));
+                }
                 let map = quantize16(&baked.normal);
                 let error = match &reference {
                     Some(reference) => {

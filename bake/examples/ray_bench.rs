@@ -11,8 +11,9 @@
 //! cargo run --release -p kiln-bake --example ray_bench -- gen MESH DIR NAME [RAYS]
 //! ```
 //! `time` prints one JSON line: Mrays per CPU-second of the tracing thread, the build time (ms of
-//! thread CPU time, median of 3, which the kernel accounts in scheduler ticks: ±4 ms; and the
-//! least wall time of the 3; the build runs on one thread) and the fraction of rays that hit; it writes kiln's answers to
+//! CPU time summed over all threads, median of 3, which the kernel accounts in scheduler ticks:
+//! ±4 ms; and the least wall time of the 3; the build forks over rayon's threads, so run with
+//! `RAYON_NUM_THREADS=1` to time it on one core) and the fraction of rays that hit; it writes kiln's answers to
 //! DIR/CASE.<query>.kiln (any: one byte per ray; closest: i32 triangle id, -1 for a miss).
 
 use glam::Vec3;
@@ -24,7 +25,7 @@ use std::time::Instant;
 
 #[path = "support/cpu_time.rs"]
 mod cpu_time;
-use cpu_time::thread_cpu_seconds;
+use cpu_time::{thread_cpu_seconds, threads_cpu_seconds};
 
 fn floats(path: &Path) -> Vec<f32> {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -59,10 +60,10 @@ fn time(dir: &Path, case: &str, query: &str) {
     let (mut builds, mut walls) = (Vec::new(), Vec::new());
     let mut scene = None;
     for _ in 0..3 {
-        let (c0, t0) = (thread_cpu_seconds(), Instant::now());
+        let (c0, t0) = (threads_cpu_seconds(), Instant::now());
         scene = Some(Scene::new(&[&mesh]));
         walls.push(t0.elapsed().as_secs_f64() * 1e3);
-        builds.push((thread_cpu_seconds() - c0) * 1e3);
+        builds.push((threads_cpu_seconds() - c0) * 1e3);
     }
     builds.sort_by(f64::total_cmp);
     walls.sort_by(f64::total_cmp);

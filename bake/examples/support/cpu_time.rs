@@ -18,3 +18,15 @@ pub fn thread_cpu_seconds() -> f64 {
         .map(|ns| ns * 1e-9)
         .unwrap_or(0.0)
 }
+
+/// CPU seconds of all the process's live threads (the sum of `/proc/self/task/*/schedstat`,
+/// nanoseconds): the CPU time of parallel work, finer than [`process_cpu_seconds`]' ticks.
+pub fn threads_cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return 0.0 };
+    tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next().and_then(|v| v.parse::<f64>().ok()))
+        .sum::<f64>()
+        * 1e-9
+}

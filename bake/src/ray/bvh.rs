@@ -137,10 +137,12 @@ impl WideBvh {
             while let Some((n2, wide, depth)) = work.pop() {
                 max_depth = max_depth.max(depth);
                 let first = bvh2.nodes[n2].first as usize;
-                let mut members: Vec<usize> = vec![first, first + 1];
-                while members.len() < WIDTH {
+                let mut members = [0usize; WIDTH];
+                (members[0], members[1]) = (first, first + 1);
+                let mut len = 2;
+                while len < WIDTH {
                     // Open the largest child that is too big for one leaf packet.
-                    let pick = members
+                    let pick = members[..len]
                         .iter()
                         .enumerate()
                         .filter(|&(_, &m)| counts[m] as usize > PACKET && !is_leaf(m))
@@ -149,9 +151,10 @@ impl WideBvh {
                     let Some(i) = pick else { break };
                     let f = bvh2.nodes[members[i]].first as usize;
                     members[i] = f;
-                    members.push(f + 1);
+                    members[len] = f + 1;
+                    len += 1;
                 }
-                for (slot, &m) in members.iter().enumerate() {
+                for (slot, &m) in members[..len].iter().enumerate() {
                     let b = pad(bounds(m));
                     let node = &mut out.nodes[wide];
                     for a in 0..3 {
@@ -178,18 +181,27 @@ impl WideBvh {
     /// Appends the triangles below BVH2 node `n` as one leaf (packets of four) and returns its
     /// reference.
     fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[[Vec3A; 3]], ids: &[u32]) -> u32 {
-        let mut prims = Vec::new();
-        let mut stack = vec![n];
-        while let Some(m) = stack.pop() {
-            let node = &bvh2.nodes[m];
-            let first = node.first as usize;
-            if node.count > 0 {
-                prims.extend(bvh2.prims[first..first + node.count as usize].iter().copied());
-            } else {
-                stack.push(first + 1);
-                stack.push(first);
+        let node = &bvh2.nodes[n];
+        let gathered;
+        let prims: &[u32] = if node.count > 0 {
+            // A BVH2 leaf (always, with the SAH builder): its run of primitives as it is.
+            &bvh2.prims[node.first as usize..][..node.count as usize]
+        } else {
+            let mut v = Vec::new();
+            let mut stack = vec![n];
+            while let Some(m) = stack.pop() {
+                let node = &bvh2.nodes[m];
+                let first = node.first as usize;
+                if node.count > 0 {
+                    v.extend(bvh2.prims[first..first + node.count as usize].iter().copied());
+                } else {
+                    stack.push(first + 1);
+                    stack.push(first);
+                }
             }
-        }
+            gathered = v;
+            &gathered
+        };
         let first = self.packets.len() as u32;
         for chunk in prims.chunks(PACKET) {
             let mut p = EMPTY_PACKET;
@@ -249,21 +261,16 @@ fn pad(b: Bounds) -> Bounds {
 /// Triangles in each BVH2 node's subtree.
 fn subtree_counts(bvh2: &Bvh2) -> Vec<u32> {
     let mut counts = vec![0u32; bvh2.nodes.len()];
-    // Post-order over an explicit stack.
-    let mut stack = vec![(0usize, false)];
-    while let Some((n, done)) = stack.pop() {
-        let node = &bvh2.nodes[n];
-        if node.count > 0 {
-            counts[n] = node.count;
-        } else if done {
-            let f = node.first as usize;
-            counts[n] = counts[f] + counts[f + 1];
+    // Children always come after their parent (the builder lays nodes out depth first), so
+    // one backward sweep sees every child before its parent.
+    for (n, node) in bvh2.nodes.iter().enumerate().rev() {
+        counts[n] = if node.count > 0 {
+            node.count
         } else {
             let f = node.first as usize;
-            stack.push((n, true));
-            stack.push((f, false));
-            stack.push((f + 1, false));
-        }
+            debug_assert!(f > n);
+            counts[f] + counts[f + 1]
+        };
     }
     counts
 }

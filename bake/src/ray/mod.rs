@@ -101,15 +101,26 @@ impl Scene {
         }
         offsets.push(total);
         let diagonal = bounds.diagonal();
-        // The triangles that can be hit, with their global ids.
+        // The triangles that can be hit, with their global ids (in parallel for big meshes;
+        // the collected order is the sequential one).
         let mut tris = Vec::with_capacity(total as usize);
         let mut ids = Vec::with_capacity(total as usize);
         for (k, m) in meshes.iter().enumerate() {
-            for (i, t) in m.indices.iter().enumerate() {
+            let hittable = |(i, t): (usize, &[u32; 3])| {
                 let p = |j: usize| m.positions[t[j] as usize];
-                if Prepared::new(p(0), p(1), p(2)).is_some() {
-                    tris.push([p(0), p(1), p(2)].map(Vec3A::from));
-                    ids.push(offsets[k] + i as u32);
+                Prepared::new(p(0), p(1), p(2))
+                    .map(|_| ([p(0), p(1), p(2)].map(Vec3A::from), offsets[k] + i as u32))
+            };
+            if m.indices.len() > 16384 {
+                use rayon::prelude::*;
+                let v: Vec<([Vec3A; 3], u32)> =
+                    m.indices.par_iter().enumerate().with_min_len(4096).filter_map(hittable).collect();
+                tris.extend(v.iter().map(|x| x.0));
+                ids.extend(v.iter().map(|x| x.1));
+            } else {
+                for (t, id) in m.indices.iter().enumerate().filter_map(hittable) {
+                    tris.push(t);
+                    ids.push(id);
                 }
             }
         }
