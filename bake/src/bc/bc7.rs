@@ -112,6 +112,25 @@ pub(crate) fn weights(bits: u32) -> &'static [u32] {
     }
 }
 
+/// Per integer position `v` in 0..=64: the first index whose weight is at least `v`.
+const fn first_at_least(w: &[u32]) -> [u8; 65] {
+    let mut t = [0u8; 65];
+    let mut v = 0;
+    while v <= 64 {
+        let mut k = 0;
+        while w[k] < v as u32 {
+            k += 1;
+        }
+        t[v] = k as u8;
+        v += 1;
+    }
+    t
+}
+
+/// [`first_at_least`] of the 2-, 3- and 4-bit weights.
+static FIRST_AT_LEAST: [[u8; 65]; 3] =
+    [first_at_least(&WEIGHTS2), first_at_least(&WEIGHTS3), first_at_least(&WEIGHTS4)];
+
 /// Subset of texel `t` in partition `p` of a mode with `subsets` subsets.
 #[inline]
 pub(crate) fn subset_of(subsets: usize, p: usize, t: usize) -> usize {
@@ -344,13 +363,13 @@ fn quantize_channel(spec: &Spec, x: f32, p: u32, c: usize) -> (u32, f32) {
 }
 
 /// Quantizes float endpoints, choosing p-bits by endpoint error.
-fn quantize_endpoints(spec: &Spec, e: &[[f32; 4]; 2]) -> ([[u32; 4]; 2], [u32; 2]) {
+fn quantize_endpoints<const NC: usize>(spec: &Spec, e: &[[f32; 4]; 2]) -> ([[u32; 4]; 2], [u32; 2]) {
     let mut q = [[0u32; 4]; 2];
     let mut p = [0u32; 2];
     let quant = |j: usize, pb: u32| {
         let mut out = [0u32; 4];
         let mut err = 0.0;
-        for c in 0..spec.nc {
+        for c in 0..NC {
             let (v, e2) = quantize_channel(spec, e[j][c], pb, c);
             out[c] = v;
             err += if c == 3 { e2 * spec.aw } else { e2 };
@@ -391,32 +410,38 @@ fn quantize_endpoints(spec: &Spec, e: &[[f32; 4]; 2]) -> ([[u32; 4]; 2], [u32; 2
 }
 
 /// Assigns indices to the texels `x` against the decoded palette of (q, p); returns the error.
-fn assign(spec: &Spec, x: &[[f32; 4]], q: &[[u32; 4]; 2], p: &[u32; 2], idx: &mut [u8; 16]) -> f32 {
-    let nc = spec.nc;
+fn assign<const NC: usize>(
+    spec: &Spec,
+    x: &[[f32; 4]],
+    q: &[[u32; 4]; 2],
+    p: &[u32; 2],
+    idx: &mut [u8; 16],
+) -> f32 {
     let w = weights(spec.ibits);
     let mut e0 = [0i32; 4];
     let mut e1 = [0i32; 4];
-    for c in 0..nc {
+    for c in 0..NC {
         e0[c] = decoded(spec, q[0][c], p[0], c) as i32;
         e1[c] = decoded(spec, q[1][c], p[1], c) as i32;
     }
     let mut pal = [[0f32; 4]; 16];
     for (k, &wk) in w.iter().enumerate() {
-        for c in 0..nc {
+        for c in 0..NC {
             pal[k][c] = lerp(e0[c] as u32, e1[c] as u32, wk) as f32;
         }
     }
     let mut dir = [0f32; 4];
     let mut len2 = 0.0;
-    for c in 0..nc {
+    for c in 0..NC {
         dir[c] = (e1[c] - e0[c]) as f32;
         len2 += dir[c] * dir[c];
     }
     let last = w.len() - 1;
+    let first = &FIRST_AT_LEAST[spec.ibits as usize - 2];
     let mut err = 0.0;
     let dist = |k: usize, px: &[f32; 4]| {
         let mut d = 0.0;
-        for c in 0..nc {
+        for c in 0..NC {
             let t = pal[k][c] - px[c];
             d += if c == 3 { t * t * spec.aw } else { t * t };
         }
@@ -429,12 +454,15 @@ fn assign(spec: &Spec, x: &[[f32; 4]], q: &[[u32; 4]; 2], p: &[u32; 2], idx: &mu
             continue;
         }
         let mut t = 0.0;
-        for c in 0..nc {
+        for c in 0..NC {
             t += (px[c] - e0[c] as f32) * dir[c];
         }
         let t64 = (t / len2 * 64.0).clamp(0.0, 64.0);
-        // First weight not below t64; compare it with its lower neighbour (and one more).
-        let mut k = w.iter().position(|&v| v as f32 >= t64).unwrap_or(last);
+        // First weight not below t64 (the weights are integers: not below its ceiling);
+        // compare it with its lower neighbour (and one more).
+        let floor = t64 as usize;
+        let ceil = (floor + ((floor as f32) < t64) as usize).min(64);
+        let mut k = first[ceil] as usize;
         let mut best = dist(k, px);
         if k > 0 {
             let d = dist(k - 1, px);
@@ -463,7 +491,7 @@ fn assign(spec: &Spec, x: &[[f32; 4]], q: &[[u32; 4]; 2], p: &[u32; 2], idx: &mu
 }
 
 /// Least-squares float endpoints for given indices (None when degenerate).
-fn least_squares(spec: &Spec, x: &[[f32; 4]], idx: &[u8; 16]) -> Option<[[f32; 4]; 2]> {
+fn least_squares<const NC: usize>(spec: &Spec, x: &[[f32; 4]], idx: &[u8; 16]) -> Option<[[f32; 4]; 2]> {
     let w = weights(spec.ibits);
     let (mut aa, mut bb, mut ab) = (0.0f32, 0.0f32, 0.0f32);
     let mut ax = [0f32; 4];
@@ -474,7 +502,7 @@ fn least_squares(spec: &Spec, x: &[[f32; 4]], idx: &[u8; 16]) -> Option<[[f32; 4
         aa += s * s;
         bb += t * t;
         ab += s * t;
-        for c in 0..spec.nc {
+        for c in 0..NC {
             ax[c] += s * px[c];
             bx[c] += t * px[c];
         }
@@ -485,7 +513,7 @@ fn least_squares(spec: &Spec, x: &[[f32; 4]], idx: &[u8; 16]) -> Option<[[f32; 4
     }
     let inv = 1.0 / det;
     let mut e = [[0f32; 4]; 2];
-    for c in 0..spec.nc {
+    for c in 0..NC {
         e[0][c] = ((ax[c] * bb - bx[c] * ab) * inv).clamp(0.0, 255.0);
         e[1][c] = ((bx[c] * aa - ax[c] * ab) * inv).clamp(0.0, 255.0);
     }
@@ -493,11 +521,11 @@ fn least_squares(spec: &Spec, x: &[[f32; 4]], idx: &[u8; 16]) -> Option<[[f32; 4
 }
 
 /// Mean and principal axis of texels over `nc` channels.
-fn axis_of(x: &[[f32; 4]], nc: usize) -> ([f32; 4], [f32; 4]) {
+fn axis_of<const NC: usize>(x: &[[f32; 4]]) -> ([f32; 4], [f32; 4]) {
     let n = x.len().max(1) as f32;
     let mut mean = [0f32; 4];
     for px in x {
-        for c in 0..nc {
+        for c in 0..NC {
             mean[c] += px[c];
         }
     }
@@ -507,21 +535,21 @@ fn axis_of(x: &[[f32; 4]], nc: usize) -> ([f32; 4], [f32; 4]) {
     let mut cov = [[0f32; 4]; 4];
     for px in x {
         let mut d = [0f32; 4];
-        for c in 0..nc {
+        for c in 0..NC {
             d[c] = px[c] - mean[c];
         }
-        for a in 0..nc {
-            for b in a..nc {
+        for a in 0..NC {
+            for b in a..NC {
                 cov[a][b] += d[a] * d[b];
             }
         }
     }
-    for a in 0..nc {
+    for a in 0..NC {
         for b in 0..a {
             cov[a][b] = cov[b][a];
         }
     }
-    (mean, power_axis(&cov, nc).0)
+    (mean, power_axis(&cov, NC).0)
 }
 
 /// Dominant eigenvector and eigenvalue of a symmetric matrix (power iteration).
@@ -560,34 +588,43 @@ fn power_axis(cov: &[[f32; 4]; 4], nc: usize) -> ([f32; 4], f32) {
     (v.map(|c| c / norm), lambda)
 }
 
-/// Fits one subset: principal-axis start, then `iters` rounds of quantize → assign → refit.
+/// [`fit_subset_nc`] for the spec's channel count.
 fn fit_subset(spec: &Spec, x: &[[f32; 4]], iters: usize) -> Fit {
-    let (mean, axis) = axis_of(x, spec.nc);
+    match spec.nc {
+        1 => fit_subset_nc::<1>(spec, x, iters),
+        3 => fit_subset_nc::<3>(spec, x, iters),
+        _ => fit_subset_nc::<4>(spec, x, iters),
+    }
+}
+
+/// Fits one subset: principal-axis start, then `iters` rounds of quantize → assign → refit.
+fn fit_subset_nc<const NC: usize>(spec: &Spec, x: &[[f32; 4]], iters: usize) -> Fit {
+    let (mean, axis) = axis_of::<NC>(x);
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     for px in x {
         let mut t = 0.0;
-        for c in 0..spec.nc {
+        for c in 0..NC {
             t += (px[c] - mean[c]) * axis[c];
         }
         lo = lo.min(t);
         hi = hi.max(t);
     }
     let mut e = [[0f32; 4]; 2];
-    for c in 0..spec.nc {
+    for c in 0..NC {
         e[0][c] = (mean[c] + axis[c] * lo).clamp(0.0, 255.0);
         e[1][c] = (mean[c] + axis[c] * hi).clamp(0.0, 255.0);
     }
     let mut best = Fit { q: [[0; 4]; 2], p: [0; 2], idx: [0; 16], err: f32::INFINITY };
     for _ in 0..iters.max(1) {
-        let (q, p) = quantize_endpoints(spec, &e);
+        let (q, p) = quantize_endpoints::<NC>(spec, &e);
         let mut idx = [0u8; 16];
-        let err = assign(spec, x, &q, &p, &mut idx);
+        let err = assign::<NC>(spec, x, &q, &p, &mut idx);
         if err < best.err {
             best = Fit { q, p, idx, err };
         } else {
             break;
         }
-        match least_squares(spec, x, &idx) {
+        match least_squares::<NC>(spec, x, &idx) {
             Some(n) => e = n,
             None => break,
         }
@@ -595,13 +632,22 @@ fn fit_subset(spec: &Spec, x: &[[f32; 4]], iters: usize) -> Fit {
     best
 }
 
+/// [`polish_nc`] for the spec's channel count.
+fn polish(spec: &Spec, x: &[[f32; 4]], f: Fit, rounds: usize) -> Fit {
+    match spec.nc {
+        1 => polish_nc::<1>(spec, x, f, rounds),
+        3 => polish_nc::<3>(spec, x, f, rounds),
+        _ => polish_nc::<4>(spec, x, f, rounds),
+    }
+}
+
 /// Greedy ±1 steps on every stored endpoint field and p-bit flips while the error drops.
-fn polish(spec: &Spec, x: &[[f32; 4]], mut f: Fit, rounds: usize) -> Fit {
+fn polish_nc<const NC: usize>(spec: &Spec, x: &[[f32; 4]], mut f: Fit, rounds: usize) -> Fit {
     let mut idx = [0u8; 16];
     for _ in 0..rounds {
         let mut improved = false;
         for j in 0..2 {
-            for c in 0..spec.nc {
+            for c in 0..NC {
                 let max = (1u32 << spec.bits[c]) - 1;
                 for d in [-1i32, 1] {
                     let v = f.q[j][c] as i32 + d;
@@ -610,7 +656,7 @@ fn polish(spec: &Spec, x: &[[f32; 4]], mut f: Fit, rounds: usize) -> Fit {
                     }
                     let mut q = f.q;
                     q[j][c] = v as u32;
-                    let err = assign(spec, x, &q, &f.p, &mut idx);
+                    let err = assign::<NC>(spec, x, &q, &f.p, &mut idx);
                     if err < f.err {
                         f = Fit { q, p: f.p, idx, err };
                         improved = true;
@@ -623,7 +669,7 @@ fn polish(spec: &Spec, x: &[[f32; 4]], mut f: Fit, rounds: usize) -> Fit {
                 if spec.pbits == PBits::Shared { &[[1, 1]] } else { &[[1, 0], [0, 1], [1, 1]] };
             for fl in flips {
                 let p = [f.p[0] ^ fl[0], f.p[1] ^ fl[1]];
-                let err = assign(spec, x, &f.q, &p, &mut idx);
+                let err = assign::<NC>(spec, x, &f.q, &p, &mut idx);
                 if err < f.err {
                     f = Fit { q: f.q, p, idx, err };
                     improved = true;
@@ -631,9 +677,9 @@ fn polish(spec: &Spec, x: &[[f32; 4]], mut f: Fit, rounds: usize) -> Fit {
             }
         }
         // Refit to the current indices once more.
-        if let Some(e) = least_squares(spec, x, &f.idx) {
-            let (q, p) = quantize_endpoints(spec, &e);
-            let err = assign(spec, x, &q, &p, &mut idx);
+        if let Some(e) = least_squares::<NC>(spec, x, &f.idx) {
+            let (q, p) = quantize_endpoints::<NC>(spec, &e);
+            let err = assign::<NC>(spec, x, &q, &p, &mut idx);
             if err < f.err {
                 f = Fit { q, p, idx, err };
                 improved = true;
