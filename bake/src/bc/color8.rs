@@ -37,6 +37,19 @@ pub fn wide_kernel_available() -> bool {
     crate::mip::resample::wide_kernel_available()
 }
 
+/// Whether the AVX-512 build (sixteen blocks per call) runs here: AVX-512F and
+/// [`wide_kernel_available`]. It gives the same bytes as the others.
+pub fn wide16_available() -> bool {
+    #[cfg(all(target_arch = "x86_64", kiln_avx512))]
+    {
+        #[allow(clippy::incompatible_msrv)] // only built by compilers that have it (build.rs)
+        let avx512 = std::is_x86_feature_detected!("avx512f");
+        wide_kernel_available() && avx512
+    }
+    #[cfg(not(all(target_arch = "x86_64", kiln_avx512)))]
+    false
+}
+
 /// The arithmetic the kernel needs from a lane type.
 trait Lane:
     Copy
@@ -408,6 +421,151 @@ mod avx {
         (uniform, cut_out)
     }
 }
+/// Sixteen `f32` lanes in one AVX-512 register: two groups of [`LANES`] blocks per kernel call
+/// where the CPU has AVX-512F (half the instructions of the AVX2 build for the same work, and
+/// the serial parts of the kernel shared by twice the blocks). The same IEEE operations as
+/// [`F8`], so the same bits.
+// Compiled only by compilers with AVX-512 (the build script's `kiln_avx512`), so the newer
+// intrinsics do not raise the MSRV.
+#[cfg(all(target_arch = "x86_64", kiln_avx512))]
+#[allow(clippy::incompatible_msrv)]
+mod avx512 {
+    use super::{Lane, LANES};
+    use std::arch::x86_64::*;
+
+    /// Sixteen lanes in a `__m512`. Only created inside `kernel_group16`'s AVX-512 function,
+    /// which runs only where [`super::wide16_available`] said the CPU has AVX-512F; that is
+    /// what makes the `unsafe` intrinsic calls below sound.
+    #[derive(Clone, Copy)]
+    pub(super) struct W16(__m512);
+
+    macro_rules! w16_binop {
+        ($tr:ident, $f:ident, $op:ident) => {
+            impl std::ops::$tr for W16 {
+                type Output = W16;
+                #[inline(always)]
+                fn $f(self, o: W16) -> W16 {
+                    // SAFETY: see `W16`.
+                    unsafe { W16($op(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    w16_binop!(Add, add, _mm512_add_ps);
+    w16_binop!(Sub, sub, _mm512_sub_ps);
+    w16_binop!(Mul, mul, _mm512_mul_ps);
+    w16_binop!(Div, div, _mm512_div_ps);
+
+    impl Lane for W16 {
+        /// One bit per lane.
+        type Mask = __mmask16;
+        #[inline(always)]
+        fn splat(v: f32) -> Self {
+            // SAFETY: see `W16`.
+            unsafe { W16(_mm512_set1_ps(v)) }
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> __mmask16 {
+            // SAFETY: see `W16`. Ordered, quiet: false on NaN, as `<`.
+            unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn and(a: __mmask16, b: __mmask16) -> __mmask16 {
+            a & b
+        }
+        #[inline(always)]
+        fn select(m: __mmask16, a: Self, b: Self) -> Self {
+            // SAFETY: see `W16`. Lanes of `a` where `m` is set.
+            unsafe { W16(_mm512_mask_blend_ps(m, b.0, a.0)) }
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            // SAFETY: see `W16`. `vminps` gives the second operand unless `self < o`.
+            unsafe { W16(_mm512_min_ps(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // SAFETY: see `W16`. `vmaxps` gives the second operand unless `self > o`.
+            unsafe { W16(_mm512_max_ps(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            // SAFETY: see `W16`.
+            unsafe { W16(_mm512_abs_ps(self.0)) }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: see `W16`.
+            unsafe { W16(_mm512_sqrt_ps(self.0)) }
+        }
+        #[inline(always)]
+        fn floor_clamped(self) -> Self {
+            // SAFETY: see `W16`. `floor`: the same as `floor_clamped`'s truncation on 0..=256.
+            unsafe { W16(_mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
+        }
+    }
+
+    /// The kernel's texels of two groups: lanes 0..8 from `a`, 8..16 from `b`.
+    #[inline(always)]
+    fn texels(a: &[[u32; LANES]; 16], b: &[[u32; LANES]; 16]) -> [[W16; 3]; 16] {
+        // SAFETY: see `W16`; `a[t]` and `b[t]` are 32 bytes each.
+        unsafe {
+            let m = _mm512_set1_epi32(255);
+            let mut x = [std::mem::MaybeUninit::<[W16; 3]>::uninit(); 16];
+            for t in 0..16 {
+                let lo = _mm512_castsi256_si512(_mm256_loadu_si256(a[t].as_ptr().cast()));
+                let v = _mm512_inserti64x4::<1>(lo, _mm256_loadu_si256(b[t].as_ptr().cast()));
+                x[t].write([
+                    W16(_mm512_cvtepi32_ps(_mm512_and_si512(v, m))),
+                    W16(_mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32::<8>(v), m))),
+                    W16(_mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32::<16>(v), m))),
+                ]);
+            }
+            // Every element was written above.
+            std::mem::transmute::<[std::mem::MaybeUninit<[W16; 3]>; 16], [[W16; 3]; 16]>(x)
+        }
+    }
+
+    /// The blocks of the kernel's result, as `super::avx::blocks` (a table permute maps
+    /// positions to indices).
+    #[inline(always)]
+    fn blocks((w0, w1, pos): (W16, W16, [W16; 16])) -> [[u8; 8]; 2 * LANES] {
+        // SAFETY: see `W16`; each store is 64 bytes into a `[u32; 16]`.
+        unsafe {
+            let lut = _mm512_setr_epi32(0, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
+            let mut bits = _mm512_setzero_si512();
+            for p in pos.iter().rev() {
+                let idx = _mm512_permutexvar_epi32(_mm512_cvttps_epi32(p.0), lut);
+                bits = _mm512_or_si512(_mm512_slli_epi32::<2>(bits), idx);
+            }
+            let words = _mm512_or_si512(
+                _mm512_cvttps_epi32(w0.0),
+                _mm512_slli_epi32::<16>(_mm512_cvttps_epi32(w1.0)),
+            );
+            let (mut w, mut b) = ([0u32; 2 * LANES], [0u32; 2 * LANES]);
+            _mm512_storeu_si512(w.as_mut_ptr().cast(), words);
+            _mm512_storeu_si512(b.as_mut_ptr().cast(), bits);
+            let mut out = [[0u8; 8]; 2 * LANES];
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = (w[l] as u64 | (b[l] as u64) << 32).to_le_bytes();
+            }
+            out
+        }
+    }
+
+    /// Encodes the blocks of two lane groups (`a`'s lanes first) with `refines` refits.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F (and AVX2).
+    #[target_feature(enable = "avx,avx2,avx512f")]
+    pub(super) unsafe fn kernel_group16(
+        a: &[[u32; LANES]; 16],
+        b: &[[u32; LANES]; 16],
+        refines: usize,
+    ) -> [[u8; 8]; 2 * LANES] {
+        blocks(super::kernel(&texels(a, b), refines))
+    }
+}
 
 /// `[f(0), f(1), f(2)]`, inlined (`array::map` and `from_fn` are not always, and outside
 /// the AVX2 function their code is not AVX2).
@@ -752,10 +910,8 @@ pub fn encode_row(
     let full_rows = by * 4 + 4 <= height;
     let texel =
         |i: usize| u32::from_le_bytes([rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2], rgba[4 * i + 3]]);
-    // The last constant block's colour and code (no colour has bit 24 set: none yet).
-    let mut last_flat = (1u32 << 24, [0u8; 8]);
-    let mut bx0 = 0;
-    while bx0 < bw {
+    // One group of `LANES` blocks from `bx0`: texels and classification.
+    let load = |bx0: usize| {
         let n = LANES.min(bw - bx0);
         let mut px = [[0u32; LANES]; 16];
         let (uniform, cut_out) = if full_rows && (bx0 + LANES) * 4 <= width {
@@ -776,9 +932,12 @@ pub fn encode_row(
         // Per lane: 0 = the kernel's block, 1 = constant colour, 2 = cut-out (scalar encoder).
         let kind: [u8; LANES] =
             std::array::from_fn(|l| if cut_out >> l & 1 != 0 { 2 } else { uniform >> l & 1 });
-        // Flat areas: no kernel call when no lane needs it.
-        let enc = if kind[..n].contains(&0) { kernel_group(&px, quality, wide) } else { [[0; 8]; LANES] };
-        for l in 0..n {
+        (n, px, kind)
+    };
+    // The last constant block's colour and code (no colour has bit 24 set: none yet).
+    let mut last_flat = (1u32 << 24, [0u8; 8]);
+    let mut emit = |bx0: usize, (n, px, kind): &(usize, [[u32; LANES]; 16], [u8; LANES]), enc: &[[u8; 8]]| {
+        for l in 0..*n {
             let dst = &mut out[(bx0 + l) * stride + offset..][..8];
             match kind[l] {
                 0 => dst.copy_from_slice(&enc[l]),
@@ -794,7 +953,45 @@ pub fn encode_row(
                 }
             }
         }
+    };
+    let needs_kernel = |g: &(usize, [[u32; LANES]; 16], [u8; LANES])| g.2[..g.0].contains(&0);
+    let wide16 = wide && wide16_available();
+    let mut bx0 = 0;
+    while bx0 < bw {
+        let a = load(bx0);
+        if wide16 && bx0 + LANES < bw {
+            // Two groups per AVX-512 call.
+            let b = load(bx0 + LANES);
+            let enc = if needs_kernel(&a) || needs_kernel(&b) {
+                kernel_group16(&a.1, &b.1, quality)
+            } else {
+                [[0; 8]; 2 * LANES]
+            };
+            emit(bx0, &a, &enc[..LANES]);
+            emit(bx0 + LANES, &b, &enc[LANES..]);
+            bx0 += 2 * LANES;
+            continue;
+        }
+        // Flat areas: no kernel call when no lane needs it.
+        let enc = if needs_kernel(&a) { kernel_group(&a.1, quality, wide) } else { [[0; 8]; LANES] };
+        emit(bx0, &a, &enc);
         bx0 += LANES;
+    }
+}
+
+/// [`kernel_group`] for two groups at once (`a`'s lanes first) in the AVX-512 build; only
+/// where [`wide16_available`].
+fn kernel_group16(a: &[[u32; LANES]; 16], b: &[[u32; LANES]; 16], quality: Quality) -> [[u8; 8]; 2 * LANES] {
+    #[cfg(all(target_arch = "x86_64", kiln_avx512))]
+    {
+        assert!(wide16_available(), "the AVX-512 build needs AVX-512F");
+        // SAFETY: checked just above.
+        unsafe { avx512::kernel_group16(a, b, refines(quality)) }
+    }
+    #[cfg(not(all(target_arch = "x86_64", kiln_avx512)))]
+    {
+        let _ = (a, b, quality);
+        unreachable!("wide16_available is false without AVX-512 support")
     }
 }
 
@@ -862,7 +1059,7 @@ mod tests {
     }
 
     #[test]
-    fn lane_kernel_equals_the_scalar_reference_in_both_builds() {
+    fn lane_kernel_equals_the_scalar_reference_in_every_build() {
         let blocks = test_blocks();
         for q in [Quality::Fast, Quality::Normal] {
             for group in blocks.chunks_exact(LANES) {
@@ -874,6 +1071,19 @@ mod tests {
                 for enc in builds {
                     for l in 0..LANES {
                         assert_eq!(enc[l], encode_block_reference(&group[l], q), "{q:?} {:?}", group[l]);
+                    }
+                }
+            }
+            if wide16_available() {
+                for pair in blocks.chunks_exact(2 * LANES) {
+                    let enc = kernel_group16(&lanes_of(&pair[..LANES]), &lanes_of(&pair[LANES..]), q);
+                    for l in 0..2 * LANES {
+                        assert_eq!(
+                            enc[l],
+                            encode_block_reference(&pair[l], q),
+                            "AVX-512 {q:?} {:?}",
+                            pair[l]
+                        );
                     }
                 }
             }
@@ -1070,6 +1280,18 @@ mod timing {
                     ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (n * LANES as f64));
                 }
                 eprintln!("{q:?} wide {wide}: {ns:.1} ns/block = {:.0} Mpix/s ({acc})", 16e3 / ns);
+            }
+            if wide16_available() {
+                let mut acc = 0u8;
+                let mut ns = f64::INFINITY;
+                for _ in 0..30 {
+                    let t = std::time::Instant::now();
+                    for g in groups.chunks_exact(2) {
+                        acc ^= kernel_group16(&g[0], &g[1], q)[3][5];
+                    }
+                    ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (n * LANES as f64));
+                }
+                eprintln!("{q:?} AVX-512: {ns:.1} ns/block = {:.0} Mpix/s ({acc})", 16e3 / ns);
             }
         }
     }
