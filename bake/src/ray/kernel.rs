@@ -238,7 +238,12 @@ pub(super) const BUNDLE: usize = 8;
 /// `t < tmax`. Each ray gets exactly the answer of [`occluded`] on it alone (`lanes` makes the
 /// kernel for a prepared ray); what only depends on the bundle (the inverse directions, computed
 /// lane-wise, and the stack) is set up once.
+///
+/// `stack` must hold `bvh.stack_capacity` entries. (The caller makes it, with [`with_stack`]
+/// called from its own body: a closure is compiled with the target features of the function it
+/// is written in, so a closure written here would run the AVX2 lanes out of line.)
 #[inline(always)]
+#[allow(clippy::too_many_arguments)] // the ray bundle, its query and the kernel: all used per ray
 pub(super) fn occluded_bundle<L: Lanes>(
     bvh: &WideBvh,
     origin: Vec3,
@@ -247,22 +252,21 @@ pub(super) fn occluded_bundle<L: Lanes>(
     tmax: f32,
     skip: u32,
     lanes: impl Fn(RayPre) -> L,
+    stack: &mut [MaybeUninit<Entry>],
 ) -> u32 {
     let inv: [[f32; BUNDLE]; 3] = std::array::from_fn(|a| std::array::from_fn(|j| 1.0 / dirs[a][j]));
-    with_stack(bvh.stack_capacity, |stack| {
-        let mut hits = 0;
-        for j in 0..count.min(BUNDLE) {
-            let d = [dirs[0][j], dirs[1][j], dirs[2][j]];
-            if !d.iter().all(|c| c.is_finite()) {
-                continue;
-            }
-            let inv = [inv[0][j], inv[1][j], inv[2][j]];
-            let near = std::array::from_fn(|a| 2 * a + inv[a].is_sign_negative() as usize);
-            let ray = RayPre { o: origin.to_array(), d, inv, near };
-            hits |= (occluded(bvh, &lanes(ray), tmax, skip, stack) as u32) << j;
+    let mut hits = 0;
+    for j in 0..count.min(BUNDLE) {
+        let d = [dirs[0][j], dirs[1][j], dirs[2][j]];
+        if !d.iter().all(|c| c.is_finite()) {
+            continue;
         }
-        hits
-    })
+        let inv = [inv[0][j], inv[1][j], inv[2][j]];
+        let near = std::array::from_fn(|a| 2 * a + inv[a].is_sign_negative() as usize);
+        let ray = RayPre { o: origin.to_array(), d, inv, near };
+        hits |= (occluded(bvh, &lanes(ray), tmax, skip, stack) as u32) << j;
+    }
+    hits
 }
 
 /// The best hit so far of a closest-hit query.

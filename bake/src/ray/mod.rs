@@ -200,7 +200,9 @@ impl Scene {
             // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
             return unsafe { occluded_bundle_avx2(bvh, origin, dirs, count, max_distance, skip) };
         }
-        kernel::occluded_bundle(bvh, origin, dirs, count, max_distance, skip, Portable)
+        kernel::with_stack(bvh.stack_capacity, |s| {
+            kernel::occluded_bundle(bvh, origin, dirs, count, max_distance, skip, Portable, s)
+        })
     }
 
     /// The nearest triangle hit by a ray from `origin` along unit `dir` within `max_distance`,
@@ -237,8 +239,11 @@ unsafe fn occluded_bundle_avx2(
     tmax: f32,
     skip: u32,
 ) -> u32 {
-    // SAFETY: the caller guarantees AVX2.
-    kernel::occluded_bundle(bvh, origin, dirs, count, tmax, skip, |r| unsafe { kernel::Avx2::new(r) })
+    // The closures are written here so that they are compiled with this function's features.
+    kernel::with_stack(bvh.stack_capacity, |s| {
+        // SAFETY: the caller guarantees AVX2.
+        kernel::occluded_bundle(bvh, origin, dirs, count, tmax, skip, |r| unsafe { kernel::Avx2::new(r) }, s)
+    })
 }
 
 /// [`kernel::closest`] on the AVX2 lanes.
