@@ -78,10 +78,12 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
         })
         .collect();
     let mut queued = vec![false; seeds.len()];
+    // Texel indices fit in u32 (seeds are u32), so row and column come from one multiply.
+    let div = DivWidth::new(width as u32);
     for _ in 0..radius {
         let mut candidates: Vec<usize> = Vec::new();
         for &f in &frontier {
-            for_each_neighbour(f, width, height, |j| {
+            for_each_neighbour(f, width, height, &div, |j| {
                 if seeds[j] == NONE && !queued[j] {
                     queued[j] = true;
                     candidates.push(j);
@@ -95,14 +97,16 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
         let chosen: Vec<u32> = candidates
             .par_iter()
             .map(|&i| {
-                let (x, y) = ((i % width) as i64, (i / width) as i64);
+                let (x, y) = div.column_row(i as u32);
+                let (x, y) = (x as i64, y as i64);
                 let mut best = (u64::MAX, NONE);
-                for_each_neighbour(i, width, height, |j| {
+                for_each_neighbour(i, width, height, &div, |j| {
                     let s = seeds[j];
                     if s == NONE {
                         return;
                     }
-                    let (sx, sy) = ((s as usize % width) as i64, (s as usize / width) as i64);
+                    let (sx, sy) = div.column_row(s);
+                    let (sx, sy) = (sx as i64, sy as i64);
                     let d2 = ((sx - x).pow(2) + (sy - y).pow(2)) as u64;
                     if (d2, s) < best {
                         best = (d2, s);
@@ -122,8 +126,9 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
 
 /// Calls `f` with the index of each of the (up to 8) neighbours of texel `i` inside the image.
 #[inline(always)]
-fn for_each_neighbour(i: usize, width: usize, height: usize, mut f: impl FnMut(usize)) {
-    let (x, y) = (i % width, i / width);
+fn for_each_neighbour(i: usize, width: usize, height: usize, div: &DivWidth, mut f: impl FnMut(usize)) {
+    let (x, y) = div.column_row(i as u32);
+    let (x, y) = (x as usize, y as usize);
     let (x0, x1) = (x.saturating_sub(1), (x + 1).min(width - 1));
     let (y0, y1) = (y.saturating_sub(1), (y + 1).min(height - 1));
     for ny in y0..=y1 {
@@ -135,9 +140,52 @@ fn for_each_neighbour(i: usize, width: usize, height: usize, mut f: impl FnMut(u
     }
 }
 
+/// Division by the image width without a divide instruction (the hot spot of the passes):
+/// `q = ⌊M·n / 2⁶⁴⌋` with `M = ⌈2⁶⁴ / d⌉` is exact for every 32-bit `n` and `d` (Lemire, Kaser &
+/// Kurz 2019, *Faster Remainder by Direct Computation*).
+struct DivWidth {
+    d: u32,
+    m: u128,
+}
+
+impl DivWidth {
+    fn new(d: u32) -> DivWidth {
+        let d = d.max(1);
+        DivWidth { d, m: (1u128 << 64).div_ceil(d as u128) }
+    }
+
+    /// `(n % d, n / d)`: column and row of texel `n`.
+    #[inline(always)]
+    fn column_row(&self, n: u32) -> (u32, u32) {
+        let q = ((self.m * n as u128) >> 64) as u32;
+        (n - q * self.d, q)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn width_division_is_exact() {
+        let mut s = 0x1234_5678u32;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            s
+        };
+        let widths = [1, 2, 3, 7, 512, 1000, 4095, 65535, 65536, 99_991, u32::MAX - 1, u32::MAX];
+        for &d in widths.iter().chain(&[next(), next() >> 8, next() >> 20]) {
+            let div = DivWidth::new(d);
+            for n in [0, 1, d - 1, d, d.wrapping_add(1), u32::MAX, u32::MAX - 1]
+                .into_iter()
+                .chain((0..2000).map(|_| next()))
+            {
+                assert_eq!(div.column_row(n), (n % d, n / d), "{n} / {d}");
+            }
+        }
+    }
     use crate::image::ColorSpace;
 
     #[test]

@@ -228,10 +228,21 @@ impl TangentFrame {
     /// Tangent-space unit vector whose MikkTSpace decoding is the direction of `world`
     /// (`normalize([T B N]⁻¹ · world)`), or `None` when the frame is degenerate or `world` zero.
     pub fn encode(&self, world: Vec3) -> Option<Vec3> {
-        if self.is_degenerate() {
+        // `is_degenerate` and `matrix().inverse()` written out once per texel: the cofactors
+        // give the determinant and the inverse's rows, so it is computed once, not twice (the
+        // same operations in the same order, so the same bits).
+        let (t, b, n) = (self.t, self.b, self.n);
+        let c0 = b.cross(n);
+        let c1 = n.cross(t);
+        let c2 = t.cross(b);
+        let det = t.dot(c0);
+        let scale = t.length() * b.length() * n.length();
+        if !det.is_finite() || !scale.is_finite() || scale == 0.0 || det.abs() <= 1e-6 * scale {
             return None;
         }
-        (self.matrix().inverse() * world).try_normalize()
+        let inv_det = Vec3::splat(1.0 / det);
+        let (r0, r1, r2) = (c0 * inv_det, c1 * inv_det, c2 * inv_det);
+        Vec3::new(r0.dot(world), r1.dot(world), r2.dot(world)).try_normalize()
     }
 
     /// The MikkTSpace reference decoder: `normalize(ts.x*T + ts.y*B + ts.z*N)` (the input need
@@ -268,6 +279,39 @@ mod tests {
             indices: vec![[0, 1, 2], [0, 2, 3]],
             ..Default::default()
         }
+    }
+
+    /// `encode` computes `normalize(inverse([T B N]) · world)` with the determinant computed
+    /// once: bit for bit what glam's `Mat3::inverse` gives, and `None` exactly when
+    /// `is_degenerate`.
+    #[test]
+    fn encode_is_the_matrix_inverse_bit_for_bit() {
+        let mut s = 0x9e37_79b9u32;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            (s >> 8) as f32 / (1u32 << 23) as f32 - 1.0
+        };
+        let mut degenerate = 0;
+        for i in 0..20_000 {
+            let t = Vec4::new(next(), next(), next(), next());
+            let mut n = Vec3::new(next(), next(), next());
+            if i % 7 == 0 {
+                // Nearly parallel to the tangent: degenerate or nearly so.
+                n = t.truncate() + n * [1e-3, 1e-6, 1e-8][i % 3];
+            }
+            let f = TangentFrame::new(t, n);
+            let w = Vec3::new(next(), next(), next());
+            let expected = if f.is_degenerate() { None } else { (f.matrix().inverse() * w).try_normalize() };
+            let got = f.encode(w);
+            degenerate += got.is_none() as u32;
+            assert_eq!(
+                got.map(|v| v.to_array().map(f32::to_bits)),
+                expected.map(|v| v.to_array().map(f32::to_bits))
+            );
+        }
+        assert!(degenerate > 0);
     }
 
     #[test]
