@@ -31,10 +31,15 @@ use super::Quality;
 /// Blocks per kernel call.
 pub const LANES: usize = 8;
 
-/// Whether the AVX2 build of the kernel runs here (not when the environment variable
-/// `KILN_PORTABLE_KERNEL` is set, for comparisons). Both builds give identical bytes.
+/// Whether the AVX2 build of the kernel runs here: AVX2 and FMA, and not when the environment
+/// variable `KILN_PORTABLE_KERNEL` is set, for comparisons. Both builds give identical bytes.
 pub fn wide_kernel_available() -> bool {
-    crate::mip::resample::wide_kernel_available()
+    #[cfg(target_arch = "x86_64")]
+    {
+        crate::mip::resample::wide_kernel_available() && std::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// Whether the AVX-512 build (sixteen blocks per call) runs here: AVX-512F and
@@ -73,6 +78,9 @@ trait Lane:
     fn sqrt(self) -> Self;
     /// [`floor_clamped`] per lane.
     fn floor_clamped(self) -> Self;
+    /// `self * b + c`, only where the exact result is a float (the kernel's integer sums), so
+    /// that a fused multiply-add gives the same bits as a multiply and an add.
+    fn mul_add_exact(self, b: Self, c: Self) -> Self;
 }
 
 /// `floor(v)` of a value that a NaN-safe clamp has put in `0.0..=256.0` (all callers: a
@@ -134,6 +142,10 @@ impl Lane for f32 {
     #[inline(always)]
     fn floor_clamped(self) -> Self {
         floor_clamped(self)
+    }
+    #[inline(always)]
+    fn mul_add_exact(self, b: Self, c: Self) -> Self {
+        self * b + c
     }
 }
 
@@ -233,6 +245,10 @@ impl Lane for F8 {
     fn floor_clamped(self) -> Self {
         self.map(floor_clamped)
     }
+    #[inline(always)]
+    fn mul_add_exact(self, b: Self, c: Self) -> Self {
+        self * b + c
+    }
 }
 
 /// Eight `f32` lanes in one AVX register, for the AVX2 build: one instruction per operation
@@ -315,6 +331,11 @@ mod avx {
         fn floor_clamped(self) -> Self {
             // SAFETY: see `W8`. `floor`: the same as `floor_clamped`'s truncation on 0..=256.
             unsafe { W8(_mm256_round_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
+        }
+        #[inline(always)]
+        fn mul_add_exact(self, b: Self, c: Self) -> Self {
+            // SAFETY: see `W8` (the AVX2 build needs FMA too). Exact results: fused = unfused.
+            unsafe { W8(_mm256_fmadd_ps(self.0, b.0, c.0)) }
         }
     }
 
@@ -503,6 +524,11 @@ mod avx512 {
             // SAFETY: see `W16`. `floor`: the same as `floor_clamped`'s truncation on 0..=256.
             unsafe { W16(_mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
         }
+        #[inline(always)]
+        fn mul_add_exact(self, b: Self, c: Self) -> Self {
+            // SAFETY: see `W16`. Exact results: fused = unfused.
+            unsafe { W16(_mm512_fmadd_ps(self.0, b.0, c.0)) }
+        }
     }
 
     /// The kernel's texels of two groups: lanes 0..8 from `a`, 8..16 from `b`.
@@ -557,7 +583,7 @@ mod avx512 {
     ///
     /// # Safety
     /// The CPU must have AVX-512F (and AVX2).
-    #[target_feature(enable = "avx,avx2,avx512f")]
+    #[target_feature(enable = "avx,avx2,fma,avx512f")]
     pub(super) unsafe fn kernel_group16(
         a: &[[u32; LANES]; 16],
         b: &[[u32; LANES]; 16],
@@ -609,50 +635,52 @@ fn quantize<L: Lane>(c: [L; 3]) -> [L; 3] {
     [r, g, b]
 }
 
-/// Indexes the centred texels `xc` against the 4-colour palette of fields `qa`, `qb`
-/// (ordered so the larger word is c0) into `c`, with the error and the least-squares sums;
-/// `var` is Σ |xc|², `mean` the texels' mean.
+/// Indexes the texels `x` against the 4-colour palette of fields `qa`, `qb` (ordered so the
+/// larger word is c0): the candidate with its error and least-squares sums; `var` is the
+/// texels' Σ |x − mean|², `mean` their mean.
 #[inline(always)]
-fn evaluate<L: Lane>(xc: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L; 3], c: &mut Cand<L>) {
+fn evaluate<L: Lane>(x: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L; 3]) -> Cand<L> {
     let word = |q: [L; 3]| q[0] * L::splat(WORD[0]) + q[1] * L::splat(WORD[1]) + q[2] * L::splat(WORD[2]);
     let (wa, wb) = (word(qa), word(qb));
     let swap = wa.lt(wb);
     let q0 = v3(|k| L::select(swap, qb[k], qa[k]));
     let q1 = v3(|k| L::select(swap, qa[k], qb[k]));
-    c.w0 = L::select(swap, wb, wa);
-    c.w1 = L::select(swap, wa, wb);
-    // Expanded endpoints, c0 relative to the mean, and the segment c0 → c1.
-    let e0 = v3(|k| q0[k] * L::splat(TO_VALUE[k]) - mean[k]);
-    let d = v3(|k| q1[k] * L::splat(TO_VALUE[k]) - mean[k] - e0[k]);
+    // Expanded endpoints and the segment c0 → c1.
+    let e0 = v3(|k| q0[k] * L::splat(TO_VALUE[k]));
+    let d = v3(|k| q1[k] * L::splat(TO_VALUE[k]) - e0[k]);
     let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     let zero = L::splat(0.0);
-    // Positions in palette steps, 3 (xc − e0)·d / |d|², rounded: xc·(d s) + (1/2 − e0·d s)
+    // Positions in palette steps, 3 (x − e0)·d / |d|², rounded: x·(d s) + (1/2 − e0·d s)
     // with s = 3 / |d|² (0 when c0 == c1, which puts every texel at 0).
     let step = L::select(zero.lt(dd), L::splat(3.0) / dd, zero);
-    let e0d = e0[0] * d[0] + e0[1] * d[1] + e0[2] * d[2];
     let ds = v3(|k| d[k] * step);
-    let off = L::splat(0.5) - e0d * step;
+    let off = L::splat(0.5) - (e0[0] * ds[0] + e0[1] * ds[1] + e0[2] * ds[2]);
     let three = L::splat(3.0);
     let (mut sk, mut skk) = (zero, zero);
-    let mut g = [zero; 3];
+    let mut gx = [zero; 3];
+    let mut pos = [zero; 16];
     for t in 0..16 {
-        let x = xc[t];
+        let x = x[t];
         let k = (x[0] * ds[0] + x[1] * ds[1] + x[2] * ds[2] + off).max(zero).min(three).floor_clamped();
-        c.pos[t] = k;
+        pos[t] = k;
+        // Exact integers (positions 0–3, texels 0–255), fused or not.
         sk = sk + k;
-        skk = skk + k * k;
-        g[0] = g[0] + k * x[0];
-        g[1] = g[1] + k * x[1];
-        g[2] = g[2] + k * x[2];
+        skk = k.mul_add_exact(k, skk);
+        gx[0] = k.mul_add_exact(x[0], gx[0]);
+        gx[1] = k.mul_add_exact(x[1], gx[1]);
+        gx[2] = k.mul_add_exact(x[2], gx[2]);
     }
-    // Σ |x − (c0 + d k/3)|² = Σ |xc − e0|² − 2/3 Σ k (xc − e0)·d + |d|²/9 Σ k², with
-    // Σ |xc − e0|² = var + 16 |e0|² (Σ xc = 0) and Σ k (xc − e0)·d = g·d − e0·d Σ k.
-    let e00 = e0[0] * e0[0] + e0[1] * e0[1] + e0[2] * e0[2];
+    // Σ k (x − mean), exact: mean · Σk is a multiple of 1/16 below 2^14.
+    let g = v3(|k| gx[k] - mean[k] * sk);
+    // Σ |x − (c0 + d k/3)|² = Σ |xc − e0c|² − 2/3 Σ k (xc − e0c)·d + |d|²/9 Σ k², with xc and
+    // e0c relative to the mean: Σ |xc − e0c|² = var + 16 |e0c|² (Σ xc = 0) and
+    // Σ k (xc − e0c)·d = g·d − e0c·d Σ k.
+    let e0c = v3(|k| e0[k] - mean[k]);
+    let e00 = e0c[0] * e0c[0] + e0c[1] * e0c[1] + e0c[2] * e0c[2];
+    let e0d = e0c[0] * d[0] + e0c[1] * d[1] + e0c[2] * d[2];
     let skp = g[0] * d[0] + g[1] * d[1] + g[2] * d[2] - e0d * sk;
-    c.err = var + L::splat(16.0) * e00 - L::splat(2.0 / 3.0) * skp + dd * L::splat(1.0 / 9.0) * skk;
-    c.sk = sk;
-    c.skk = skk;
-    c.g = g;
+    let err = var + L::splat(16.0) * e00 - L::splat(2.0 / 3.0) * skp + dd * L::splat(1.0 / 9.0) * skk;
+    Cand { w0: L::select(swap, wb, wa), w1: L::select(swap, wa, wb), pos, err, sk, skk, g }
 }
 
 /// Least-squares endpoints for a candidate's indices (relative to the mean), and whether
@@ -675,30 +703,47 @@ fn least_squares<L: Lane>(c: &Cand<L>) -> ([L; 3], [L; 3], L::Mask) {
 }
 
 /// Encodes the blocks in the lanes of `x` (texel `t`, channel `k`, 0–255): the words c0 ≥ c1
-/// (exact integers) and each texel's position on c0 → c1 (0–3), see [`outputs`].
+/// (exact integers) and each texel's position on c0 → c1 (0–3), see [`outputs`]. `refines`
+/// is 1 or 2 (more count as 2).
 #[inline(always)]
 fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
+    // Two copies with a constant refit count: the loop unrolls and the last refit's unused
+    // selections go.
+    if refines == 1 {
+        kernel_n(x, 1)
+    } else {
+        kernel_n(x, 2)
+    }
+}
+
+#[inline(always)]
+fn kernel_n<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
     let zero = L::splat(0.0);
+    // Σ x and Σ x_i x_j: integers below 16 · 255² < 2^20, exact in any order, fused or not.
     let mut sum = [zero; 3];
+    let mut sxx = [zero; 6]; // xx xy xz yy yz zz
     for t in 0..16 {
-        for k in 0..3 {
-            sum[k] = sum[k] + x[t][k];
-        }
+        let [r, g, b] = x[t];
+        sum = [sum[0] + r, sum[1] + g, sum[2] + b];
+        sxx[0] = r.mul_add_exact(r, sxx[0]);
+        sxx[1] = r.mul_add_exact(g, sxx[1]);
+        sxx[2] = r.mul_add_exact(b, sxx[2]);
+        sxx[3] = g.mul_add_exact(g, sxx[3]);
+        sxx[4] = g.mul_add_exact(b, sxx[4]);
+        sxx[5] = b.mul_add_exact(b, sxx[5]);
     }
-    // Exact: the sums are integers and 1/16 a power of two, so the centred values are too.
+    // Exact: 1/16 is a power of two.
     let mean = v3(|k| sum[k] * L::splat(1.0 / 16.0));
-    let mut xc = [[zero; 3]; 16];
-    let mut cov = [zero; 6]; // xx xy xz yy yz zz
-    for t in 0..16 {
-        let d = v3(|k| x[t][k] - mean[k]);
-        xc[t] = d;
-        cov[0] = cov[0] + d[0] * d[0];
-        cov[1] = cov[1] + d[0] * d[1];
-        cov[2] = cov[2] + d[0] * d[2];
-        cov[3] = cov[3] + d[1] * d[1];
-        cov[4] = cov[4] + d[1] * d[2];
-        cov[5] = cov[5] + d[2] * d[2];
-    }
+    // The covariance Σ x_i x_j − s_i s_j / 16, exact as well: s_i s_j < 2^24, and the
+    // difference is a multiple of 1/16 below 2^20.
+    let cov = [
+        sxx[0] - sum[0] * mean[0],
+        sxx[1] - sum[0] * mean[1],
+        sxx[2] - sum[0] * mean[2],
+        sxx[3] - sum[1] * mean[1],
+        sxx[4] - sum[1] * mean[2],
+        sxx[5] - sum[2] * mean[2],
+    ];
     let rows = [[cov[0], cov[1], cov[2]], [cov[1], cov[3], cov[4]], [cov[2], cov[4], cov[5]]];
     let norm = |r: [L; 3]| r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
     // Start from the row of largest norm (never orthogonal to the principal axis).
@@ -725,31 +770,35 @@ fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
     let axis = v3(|k| L::select(ok, v[k] * inv, L::splat(0.57735)));
     let (mut lo, mut hi) = (L::splat(f32::INFINITY), L::splat(f32::NEG_INFINITY));
     for t in 0..16 {
-        let p = xc[t][0] * axis[0] + xc[t][1] * axis[1] + xc[t][2] * axis[2];
+        let p = x[t][0] * axis[0] + x[t][1] * axis[1] + x[t][2] * axis[2];
         lo = lo.min(p);
         hi = hi.max(p);
     }
+    // Extreme projections relative to the mean's.
+    let pm = mean[0] * axis[0] + mean[1] * axis[1] + mean[2] * axis[2];
+    let (lo, hi) = (lo - pm, hi - pm);
     let var = cov[0] + cov[3] + cov[5];
     let qa = quantize(v3(|k| mean[k] + axis[k] * hi));
     let qb = quantize(v3(|k| mean[k] + axis[k] * lo));
-    let mut best = Cand { w0: zero, w1: zero, pos: [zero; 16], err: zero, sk: zero, skk: zero, g: [zero; 3] };
-    evaluate(&xc, var, mean, qa, qb, &mut best);
-    let mut c = best;
-    for _ in 0..refines {
+    let mut best = evaluate(x, var, mean, qa, qb);
+    for i in 0..refines {
         let (fa, fb, ok) = least_squares(&best);
         let qa = quantize(v3(|k| mean[k] + fa[k]));
         let qb = quantize(v3(|k| mean[k] + fb[k]));
-        evaluate(&xc, var, mean, qa, qb, &mut c);
+        let c = evaluate(x, var, mean, qa, qb);
         let take = L::and(ok, c.err.lt(best.err));
         best.w0 = L::select(take, c.w0, best.w0);
         best.w1 = L::select(take, c.w1, best.w1);
         for t in 0..16 {
             best.pos[t] = L::select(take, c.pos[t], best.pos[t]);
         }
-        best.err = L::select(take, c.err, best.err);
-        best.sk = L::select(take, c.sk, best.sk);
-        best.skk = L::select(take, c.skk, best.skk);
-        best.g = v3(|k| L::select(take, c.g[k], best.g[k]));
+        if i + 1 < refines {
+            // The next refit's inputs.
+            best.err = L::select(take, c.err, best.err);
+            best.sk = L::select(take, c.sk, best.sk);
+            best.skk = L::select(take, c.skk, best.skk);
+            best.g = v3(|k| L::select(take, c.g[k], best.g[k]));
+        }
     }
     (best.w0, best.w1, best.pos)
 }
@@ -823,7 +872,7 @@ fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, wide: bool) -> [[u8; 
         out
     }
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2")]
+    #[target_feature(enable = "avx,avx2,fma")]
     unsafe fn wide_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
         avx::blocks(kernel(&avx::texels(px), refines))
     }
