@@ -138,6 +138,13 @@ impl R8 {
     }
 }
 
+/// Whether channel product `q` (`aa, ab, ac, ad, bb, bc, bd, cc, cd, dd`) is of channels
+/// below `NC`.
+#[inline(always)]
+const fn uses<const NC: usize>(q: usize) -> bool {
+    NC == 4 || !matches!(q, 3 | 6 | 8 | 9)
+}
+
 #[inline(always)]
 fn or(a: &Mask, b: &Mask) -> Mask {
     std::array::from_fn(|l| a[l] | b[l])
@@ -205,7 +212,7 @@ impl Moments {
 }
 
 /// The ranking costs `[4 entries, 8 entries]` of all 64 partitions of the `subsets`-subset
-/// (2 or 3) modes; `opaque`: every texel has alpha 255 (the alpha row of every covariance is
+/// (2 or 3) modes (3 subsets: the 8-entry cost of partitions 16-63, which no mode has, is +∞); `opaque`: every texel has alpha 255 (the alpha row of every covariance is
 /// zero, so the power iteration runs on the 3×3 colour part: the same bits, fewer steps).
 pub(super) fn partition_costs(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] {
     #[cfg(target_arch = "x86_64")]
@@ -231,11 +238,13 @@ unsafe fn costs_avx2(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64
 fn costs_body(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] {
     let mut out = [[0f32; 2]; 64];
     for g in 0..8 {
+        // Mode 0, the one 3-subset mode with 8-entry palettes, has only partitions 0-15.
+        let eight = subsets == 2 || g < 2;
         let c = match (subsets, opaque) {
-            (2, true) => group::<2, 3>(m, &MEMBERS2[g]),
-            (2, false) => group::<2, 4>(m, &MEMBERS2[g]),
-            (_, true) => group::<3, 3>(m, &MEMBERS3[g]),
-            (_, false) => group::<3, 4>(m, &MEMBERS3[g]),
+            (2, true) => group::<2, 3>(m, &MEMBERS2[g], eight),
+            (2, false) => group::<2, 4>(m, &MEMBERS2[g], eight),
+            (_, true) => group::<3, 3>(m, &MEMBERS3[g], eight),
+            (_, false) => group::<3, 4>(m, &MEMBERS3[g], eight),
         };
         for l in 0..LANES {
             out[g * LANES + l] = [c[0].0[l], c[1].0[l]];
@@ -244,10 +253,11 @@ fn costs_body(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] {
     out
 }
 
-/// Costs of one group of eight partitions with `S` subsets; the power iteration on `NC`
-/// channels.
+/// Costs of one group of eight partitions with `S` subsets, the 8-entry one only if `eight`
+/// (+∞ otherwise); moments, covariance and power iteration on `NC` channels (3: the texels
+/// are opaque, whose alpha terms are all zero: leaving them out gives the same bits).
 #[inline(always)]
-fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16]) -> [R8; 2] {
+fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16], eight: bool) -> [R8; 2] {
     let zero = R8::splat(0.0);
     // Moments of subsets 1.. by masks, subset 0 by difference (exact: integers < 2^24).
     let mut n = [zero; 3];
@@ -257,11 +267,13 @@ fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16]) ->
         for s in 1..S {
             let k = &mem[t][s];
             n[s] = n[s] + R8::splat(1.0).and(k);
-            for a in 0..4 {
+            for a in 0..NC {
                 s1[s][a] = s1[s][a] + R8::splat(m.x[t][a]).and(k);
             }
             for q in 0..10 {
-                s2[s][q] = s2[s][q] + R8::splat(m.prod[t][q]).and(k);
+                if uses::<NC>(q) {
+                    s2[s][q] = s2[s][q] + R8::splat(m.prod[t][q]).and(k);
+                }
             }
         }
     }
@@ -274,11 +286,13 @@ fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16]) ->
     }
     for s in 1..S {
         n[0] = n[0] - n[s];
-        for a in 0..4 {
+        for a in 0..NC {
             s1[0][a] = s1[0][a] - s1[s][a];
         }
         for q in 0..10 {
-            s2[0][q] = s2[0][q] - s2[s][q];
+            if uses::<NC>(q) {
+                s2[0][q] = s2[0][q] - s2[s][q];
+            }
         }
     }
     let mut mean = [[zero; 4]; 3];
@@ -288,11 +302,14 @@ fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16]) ->
         let mut cov = [[zero; 4]; 4];
         let mut trace = zero;
         let mut q = 0;
-        for a in 0..4 {
+        for a in 0..NC {
             mean[s][a] = s1[s][a] / n[s];
             for b in a..4 {
-                cov[a][b] = s2[s][q] - s1[s][a] * s1[s][b] / n[s];
-                cov[b][a] = cov[a][b];
+                // Without alpha (NC = 3) the alpha row stays zero, as it is for opaque texels.
+                if b < NC {
+                    cov[a][b] = s2[s][q] - s1[s][a] * s1[s][b] / n[s];
+                    cov[b][a] = cov[a][b];
+                }
                 q += 1;
             }
             trace = trace + cov[a][a];
@@ -309,7 +326,7 @@ fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16]) ->
     for t in 0..16 {
         let k = &mem[t];
         let mut d = zero;
-        for a in 0..4 {
+        for a in 0..NC {
             let mut ma = mean[0][a];
             let mut xa = axis[0][a];
             for s in 1..S {
@@ -324,8 +341,8 @@ fn group<const S: usize, const NC: usize>(m: &Moments, mem: &[[Mask; 3]; 16]) ->
             hi[s] = R8::select(&k[s], hi[s].max(d), hi[s]);
         }
     }
-    let mut totals = [total; 2];
-    for (e, levels) in [3.0f32, 7.0].into_iter().enumerate() {
+    let mut totals = [total, if eight { total } else { R8::splat(f32::INFINITY) }];
+    for (e, levels) in [3.0f32, 7.0].into_iter().enumerate().take(1 + eight as usize) {
         let lv = R8::splat(levels);
         let mut step = [zero; 3];
         let mut inv = [zero; 3];
