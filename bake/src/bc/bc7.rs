@@ -1019,8 +1019,8 @@ fn encode_constant(c: [u8; 4]) -> [u8; 16] {
 /// Encodes one BC7 block from 16 RGBA8 texels (row-major).
 ///
 /// Fast: mode 6, and mode 1 on its two best-ranked partitions. Normal: modes 6, 5, 1, 3
-/// (and 2, 0) on their best-ranked partitions (4 / 2), modes 4/7 for blocks with alpha,
-/// then the best candidate is polished. Best: every mode, every rotation and index
+/// (and 2, 0) on their best-ranked partitions (2 for modes 1 and 3, 1 for mode 2, 2 for
+/// mode 0), modes 4/7 for blocks with alpha, then the best candidate is polished. Best: every mode, every rotation and index
 /// selection of modes 4/5, the 12 (two subsets) and 6 (three subsets) best-ranked
 /// partitions of each partitioned mode, more refits, and the three best candidates
 /// polished. Partitions are ranked per mode by `rank::partition_costs` for the mode's palette
@@ -1035,7 +1035,9 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
     let alpha_penalty: f32 = x.iter().map(|p| (255.0 - p[3]).powi(2)).sum();
     let (iters, k2, k3, k0, polish_n, rounds) = match quality {
         Quality::Fast => (1, 2, 0, 0, 0, 0),
-        Quality::Normal => (2, 4, 2, 2, 1, 4),
+        // Normal tried 4 partitions of modes 1/3 and 2 of mode 2 until the 8-lane ranking:
+        // 2 and 1 are 1.4x the speed for 0.00-0.04 dB (bench mean 47.22 -> 47.20 dB).
+        Quality::Normal => (2, 2, 1, 2, 1, 4),
         Quality::Best => (3, 12, 6, 6, 3, 16),
     };
     let mut cands: Vec<Candidate> = Vec::with_capacity(24);
