@@ -497,8 +497,11 @@ pub fn bake_normal_map(
 
     // BVHs.
     let t1 = Instant::now();
-    let high_face_normals: Vec<Vec3> =
-        (0..high.indices.len()).map(|t| high.face_normal_scaled(t).normalize_or_zero()).collect();
+    let high_face_normals: Vec<Vec3> = (0..high.indices.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|t| high.face_normal_scaled(t).normalize_or_zero())
+        .collect();
     let (groups, low_group) = if opts.match_by_name {
         if low.ranges.is_empty() || high.ranges.is_empty() {
             return Err(Error::Invalid(

@@ -8,7 +8,8 @@
 //!
 //! Build: a binary BVH by binned SAH ([`super::sah`], leaves of at most four triangles) is
 //! collapsed top-down into 8-wide nodes by repeatedly opening the child with the largest surface
-//! area (Wald et al. 2008); any subtree of at most four triangles becomes one leaf packet. (The
+//! area (Wald et al. 2008); any subtree of at most four triangles becomes one leaf packet. The
+//! packets (one per BVH2 leaf) are made up front in parallel, in BVH2 node order. (The
 //! binned SAH tree traverses 10–20% faster here than obvhs 0.4's PLOC tree collapsed the same
 //! way, and builds about as fast.) Child boxes are padded outward by a few ULPs-worth of their size so
 //! that the slab test's rounding never culls a box whose triangle the triangle test would hit.
@@ -126,9 +127,34 @@ impl WideBvh {
             let d = bvh2.nodes[n].max - bvh2.nodes[n].min;
             d.x * d.y + d.y * d.z + d.z * d.x
         };
-        let mut out = WideBvh { nodes: Vec::new(), packets: Vec::new(), root: 0, stack_capacity: 0 };
+        // One packet per BVH2 leaf (at most LEAF_SIZE = PACKET triangles), all made up front in
+        // parallel, in node order (the memory reads of the triangles, scattered over the mesh,
+        // are most of the collapse's time); the collapse then only refers to them.
+        const _: () = assert!(super::sah::LEAF_SIZE <= PACKET);
+        let leaf_nodes: Vec<usize> = (0..bvh2.nodes.len()).filter(|&n| is_leaf(n)).collect();
+        let mut leaf_packet = vec![u32::MAX; bvh2.nodes.len()];
+        for (k, &n) in leaf_nodes.iter().enumerate() {
+            leaf_packet[n] = k as u32;
+        }
+        let leaf_prims =
+            |n: usize| &bvh2.prims[bvh2.nodes[n].first as usize..][..bvh2.nodes[n].count as usize];
+        let packets: Vec<Packet> = if leaf_nodes.len() > 1024 {
+            use rayon::prelude::*;
+            leaf_nodes.par_iter().with_min_len(256).map(|&n| packet(leaf_prims(n), tris, ids)).collect()
+        } else {
+            leaf_nodes.iter().map(|&n| packet(leaf_prims(n), tris, ids)).collect()
+        };
+        // An 8-wide node per three or so BVH2 inner nodes.
+        let mut out = WideBvh {
+            nodes: Vec::with_capacity(leaf_nodes.len() / 3 + 1),
+            packets,
+            root: 0,
+            stack_capacity: 0,
+        };
         let mut max_depth = 1usize;
-        if counts[0] as usize <= PACKET || is_leaf(0) {
+        if is_leaf(0) {
+            out.root = leaf_ref(leaf_packet[0], 1);
+        } else if counts[0] as usize <= PACKET {
             out.root = out.leaf(&bvh2, 0, tris, ids);
         } else {
             // (BVH2 node, wide node to fill, depth of that wide node).
@@ -161,7 +187,9 @@ impl WideBvh {
                         node.planes[2 * a][slot] = b.min[a];
                         node.planes[2 * a + 1][slot] = b.max[a];
                     }
-                    let r = if counts[m] as usize <= PACKET || is_leaf(m) {
+                    let r = if is_leaf(m) {
+                        leaf_ref(leaf_packet[m], 1)
+                    } else if counts[m] as usize <= PACKET {
                         out.leaf(&bvh2, m, tris, ids)
                     } else {
                         let index = out.nodes.len() as u32;
@@ -178,51 +206,47 @@ impl WideBvh {
         Some(out)
     }
 
-    /// Appends the triangles below BVH2 node `n` as one leaf (packets of four) and returns its
-    /// reference.
+    /// Appends the triangles below BVH2 inner node `n` (a subtree of at most [`PACKET`]
+    /// triangles; the SAH builder makes none) as one leaf and returns its reference.
     fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[[Vec3A; 3]], ids: &[u32]) -> u32 {
-        let node = &bvh2.nodes[n];
-        let gathered;
-        let prims: &[u32] = if node.count > 0 {
-            // A BVH2 leaf (always, with the SAH builder): its run of primitives as it is.
-            &bvh2.prims[node.first as usize..][..node.count as usize]
-        } else {
-            let mut v = Vec::new();
-            let mut stack = vec![n];
-            while let Some(m) = stack.pop() {
-                let node = &bvh2.nodes[m];
-                let first = node.first as usize;
-                if node.count > 0 {
-                    v.extend(bvh2.prims[first..first + node.count as usize].iter().copied());
-                } else {
-                    stack.push(first + 1);
-                    stack.push(first);
-                }
+        let mut prims = Vec::new();
+        let mut stack = vec![n];
+        while let Some(m) = stack.pop() {
+            let node = &bvh2.nodes[m];
+            let first = node.first as usize;
+            if node.count > 0 {
+                prims.extend(bvh2.prims[first..first + node.count as usize].iter().copied());
+            } else {
+                stack.push(first + 1);
+                stack.push(first);
             }
-            gathered = v;
-            &gathered
-        };
+        }
         let first = self.packets.len() as u32;
         for chunk in prims.chunks(PACKET) {
-            let mut p = EMPTY_PACKET;
-            for (lane, &prim) in chunk.iter().enumerate() {
-                let tri = &tris[prim as usize];
-                let t = Prepared::new(tri[0].into(), tri[1].into(), tri[2].into()).unwrap_or(ZERO_TRIANGLE);
-                for a in 0..3 {
-                    p.v0[a][lane] = t.v0[a];
-                    p.f1[a][lane] = t.f1[a];
-                    p.e2[a][lane] = t.e2[a];
-                    p.ng[a][lane] = t.ng[a];
-                }
-                p.id[lane] = ids[prim as usize];
-            }
-            self.packets.push(p);
+            self.packets.push(packet(chunk, tris, ids));
         }
         // A BVH2 leaf holds at most `sah::LEAF_SIZE` = PACKET triangles, so a leaf is one packet;
         // longer runs (never built) would still be encoded up to 16 packets.
         let count = (self.packets.len() as u32 - first).clamp(1, 16);
         leaf_ref(first, count)
     }
+}
+
+/// The packet of up to [`PACKET`] triangles `prims` (unused lanes never hit).
+fn packet(prims: &[u32], tris: &[[Vec3A; 3]], ids: &[u32]) -> Packet {
+    let mut p = EMPTY_PACKET;
+    for (lane, &prim) in prims.iter().take(PACKET).enumerate() {
+        let tri = &tris[prim as usize];
+        let t = Prepared::new(tri[0].into(), tri[1].into(), tri[2].into()).unwrap_or(ZERO_TRIANGLE);
+        for a in 0..3 {
+            p.v0[a][lane] = t.v0[a];
+            p.f1[a][lane] = t.f1[a];
+            p.e2[a][lane] = t.e2[a];
+            p.ng[a][lane] = t.ng[a];
+        }
+        p.id[lane] = ids[prim as usize];
+    }
+    p
 }
 
 const EMPTY_NODE: Node = Node {

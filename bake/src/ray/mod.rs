@@ -113,10 +113,14 @@ impl Scene {
             };
             if m.indices.len() > 16384 {
                 use rayon::prelude::*;
-                let v: Vec<([Vec3A; 3], u32)> =
-                    m.indices.par_iter().enumerate().with_min_len(4096).filter_map(hittable).collect();
-                tris.extend(v.iter().map(|x| x.0));
-                ids.extend(v.iter().map(|x| x.1));
+                let (t, i): (Vec<[Vec3A; 3]>, Vec<u32>) =
+                    m.indices.par_iter().enumerate().with_min_len(4096).filter_map(hittable).unzip();
+                if tris.is_empty() {
+                    (tris, ids) = (t, i);
+                } else {
+                    tris.extend(t);
+                    ids.extend(i);
+                }
             } else {
                 for (t, id) in m.indices.iter().enumerate().filter_map(hittable) {
                     tris.push(t);

@@ -78,16 +78,28 @@ pub(super) fn build(tris: &[[Vec3A; 3]]) -> Bvh2 {
     use rayon::prelude::*;
     // Primitive boxes with their ids alongside, moved between two buffers as ranges are split.
     let tri_box = |t: &[Vec3A; 3]| Box3 { min: t[0].min(t[1]).min(t[2]), max: t[0].max(t[1]).max(t[2]) };
-    let mut refs: Vec<Box3> = if tris.len() > PARALLEL_ABOVE {
-        tris.par_iter().with_min_len(PARALLEL_ABOVE).map(tri_box).collect()
+    // The boxes, and the bounds of boxes and doubled centroids, in fixed chunks (in parallel)
+    // folded in chunk order: the same bounds on any thread count.
+    let mut refs = vec![Box3::EMPTY; tris.len()];
+    let chunk_bounds = |(out, tris): (&mut [Box3], &[[Vec3A; 3]])| {
+        let (mut b, mut c) = (Box3::EMPTY, Box3::EMPTY);
+        for (r, t) in out.iter_mut().zip(tris) {
+            *r = tri_box(t);
+            b.grow(r);
+            c.grow_point(r.centroid2());
+        }
+        (b, c)
+    };
+    let per_chunk: Vec<(Box3, Box3)> = if tris.len() > PARALLEL_ABOVE {
+        refs.par_chunks_mut(PARALLEL_ABOVE).zip(tris.par_chunks(PARALLEL_ABOVE)).map(chunk_bounds).collect()
     } else {
-        tris.iter().map(tri_box).collect()
+        vec![chunk_bounds((&mut refs, tris))]
     };
     let mut prims: Vec<u32> = (0..tris.len() as u32).collect();
     let (mut bounds, mut cbounds) = (Box3::EMPTY, Box3::EMPTY);
-    for b in &refs {
+    for (b, c) in &per_chunk {
         bounds.grow(b);
-        cbounds.grow_point(b.centroid2());
+        cbounds.grow(c);
     }
     let mut refs_b = vec![Box3::EMPTY; tris.len()];
     let mut prims_b = vec![0u32; tris.len()];
