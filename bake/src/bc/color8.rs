@@ -251,6 +251,82 @@ impl Lane for F8 {
     }
 }
 
+/// `[e(0), e(1), …, e(15)]` for an expression `e` of `t`, written out in place (a closure
+/// would not inherit the calling function's target features, so its intrinsics would not
+/// inline).
+macro_rules! sixteen {
+    (|$t:ident| $e:expr) => {
+        [
+            {
+                let $t = 0;
+                $e
+            },
+            {
+                let $t = 1;
+                $e
+            },
+            {
+                let $t = 2;
+                $e
+            },
+            {
+                let $t = 3;
+                $e
+            },
+            {
+                let $t = 4;
+                $e
+            },
+            {
+                let $t = 5;
+                $e
+            },
+            {
+                let $t = 6;
+                $e
+            },
+            {
+                let $t = 7;
+                $e
+            },
+            {
+                let $t = 8;
+                $e
+            },
+            {
+                let $t = 9;
+                $e
+            },
+            {
+                let $t = 10;
+                $e
+            },
+            {
+                let $t = 11;
+                $e
+            },
+            {
+                let $t = 12;
+                $e
+            },
+            {
+                let $t = 13;
+                $e
+            },
+            {
+                let $t = 14;
+                $e
+            },
+            {
+                let $t = 15;
+                $e
+            },
+        ]
+    };
+}
+#[cfg(target_arch = "x86_64")]
+use sixteen;
+
 /// Eight `f32` lanes in one AVX register, for the AVX2 build: one instruction per operation
 /// (LLVM's auto-vectorizer turned [`F8`]'s per-lane loops into transposes in places: the
 /// texel conversion, the candidate selection). The same IEEE operations as [`F8`], so the
@@ -346,17 +422,15 @@ mod avx {
         // SAFETY: see `W8`; `px[t]` is 32 bytes.
         unsafe {
             let m = _mm256_set1_epi32(255);
-            let mut x = [std::mem::MaybeUninit::<[W8; 3]>::uninit(); 16];
-            for t in 0..16 {
+            // Built in place (a loop over an uninitialised array was copied after).
+            super::sixteen!(|t| {
                 let v = _mm256_loadu_si256(px[t].as_ptr().cast());
-                x[t].write([
+                [
                     W8(_mm256_cvtepi32_ps(_mm256_and_si256(v, m))),
                     W8(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<8>(v), m))),
                     W8(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<16>(v), m))),
-                ]);
-            }
-            // Every element was written above.
-            std::mem::transmute::<[std::mem::MaybeUninit<[W8; 3]>; 16], [[W8; 3]; 16]>(x)
+                ]
+            })
         }
     }
 
@@ -537,18 +611,15 @@ mod avx512 {
         // SAFETY: see `W16`; `a[t]` and `b[t]` are 32 bytes each.
         unsafe {
             let m = _mm512_set1_epi32(255);
-            let mut x = [std::mem::MaybeUninit::<[W16; 3]>::uninit(); 16];
-            for t in 0..16 {
+            super::sixteen!(|t| {
                 let lo = _mm512_castsi256_si512(_mm256_loadu_si256(a[t].as_ptr().cast()));
                 let v = _mm512_inserti64x4::<1>(lo, _mm256_loadu_si256(b[t].as_ptr().cast()));
-                x[t].write([
+                [
                     W16(_mm512_cvtepi32_ps(_mm512_and_si512(v, m))),
                     W16(_mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32::<8>(v), m))),
                     W16(_mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32::<16>(v), m))),
-                ]);
-            }
-            // Every element was written above.
-            std::mem::transmute::<[std::mem::MaybeUninit<[W16; 3]>; 16], [[W16; 3]; 16]>(x)
+                ]
+            })
         }
     }
 
@@ -959,15 +1030,15 @@ pub fn encode_row(
     let full_rows = by * 4 + 4 <= height;
     let texel =
         |i: usize| u32::from_le_bytes([rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2], rgba[4 * i + 3]]);
-    // One group of `LANES` blocks from `bx0`: texels and classification.
-    let load = |bx0: usize| {
+    // One group of `LANES` blocks from `bx0` into `px`: the block count and each lane's kind
+    // (0 = the kernel's block, 1 = constant colour, 2 = cut-out: the scalar encoder).
+    let load = |bx0: usize, px: &mut [[u32; LANES]; 16]| {
         let n = LANES.min(bw - bx0);
-        let mut px = [[0u32; LANES]; 16];
         let (uniform, cut_out) = if full_rows && (bx0 + LANES) * 4 <= width {
             let o = (by * 4 * width + bx0 * 4) * 4;
-            gather_full(&rgba[o..], width * 4, cut, wide, &mut px)
+            gather_full(&rgba[o..], width * 4, cut, wide, px)
         } else {
-            // Lanes past the row's end stay black (their output is dropped).
+            // Lanes past the row's end keep what they had (their output is dropped).
             for y in 0..4 {
                 let row = (by * 4 + y).min(height - 1) * width;
                 for l in 0..n {
@@ -976,17 +1047,16 @@ pub fn encode_row(
                     }
                 }
             }
-            classify(&px, cut)
+            classify(px, cut)
         };
-        // Per lane: 0 = the kernel's block, 1 = constant colour, 2 = cut-out (scalar encoder).
         let kind: [u8; LANES] =
             std::array::from_fn(|l| if cut_out >> l & 1 != 0 { 2 } else { uniform >> l & 1 });
-        (n, px, kind)
+        (n, kind)
     };
     // The last constant block's colour and code (no colour has bit 24 set: none yet).
     let mut last_flat = (1u32 << 24, [0u8; 8]);
-    let mut emit = |bx0: usize, (n, px, kind): &(usize, [[u32; LANES]; 16], [u8; LANES]), enc: &[[u8; 8]]| {
-        for l in 0..*n {
+    let mut emit = |bx0: usize, n: usize, px: &[[u32; LANES]; 16], kind: &[u8; LANES], enc: &[[u8; 8]]| {
+        for l in 0..n {
             let dst = &mut out[(bx0 + l) * stride + offset..][..8];
             match kind[l] {
                 0 => dst.copy_from_slice(&enc[l]),
@@ -1003,27 +1073,29 @@ pub fn encode_row(
             }
         }
     };
-    let needs_kernel = |g: &(usize, [[u32; LANES]; 16], [u8; LANES])| g.2[..g.0].contains(&0);
+    let needs_kernel = |n: usize, kind: &[u8; LANES]| kind[..n].contains(&0);
     let wide16 = wide && wide16_available();
+    let (mut pa, mut pb) = ([[0u32; LANES]; 16], [[0u32; LANES]; 16]);
+    let mut enc = [[0u8; 8]; 2 * LANES];
     let mut bx0 = 0;
     while bx0 < bw {
-        let a = load(bx0);
+        let (na, ka) = load(bx0, &mut pa);
         if wide16 && bx0 + LANES < bw {
             // Two groups per AVX-512 call.
-            let b = load(bx0 + LANES);
-            let enc = if needs_kernel(&a) || needs_kernel(&b) {
-                kernel_group16(&a.1, &b.1, quality)
-            } else {
-                [[0; 8]; 2 * LANES]
-            };
-            emit(bx0, &a, &enc[..LANES]);
-            emit(bx0 + LANES, &b, &enc[LANES..]);
+            let (nb, kb) = load(bx0 + LANES, &mut pb);
+            if needs_kernel(na, &ka) || needs_kernel(nb, &kb) {
+                enc = kernel_group16(&pa, &pb, quality);
+            }
+            emit(bx0, na, &pa, &ka, &enc[..LANES]);
+            emit(bx0 + LANES, nb, &pb, &kb, &enc[LANES..]);
             bx0 += 2 * LANES;
             continue;
         }
         // Flat areas: no kernel call when no lane needs it.
-        let enc = if needs_kernel(&a) { kernel_group(&a.1, quality, wide) } else { [[0; 8]; LANES] };
-        emit(bx0, &a, &enc);
+        if needs_kernel(na, &ka) {
+            enc[..LANES].copy_from_slice(&kernel_group(&pa, quality, wide));
+        }
+        emit(bx0, na, &pa, &ka, &enc[..LANES]);
         bx0 += LANES;
     }
 }
