@@ -259,8 +259,7 @@ pub fn bake_ao_vertices(
             let value = if n == Vec3::ZERO {
                 (1.0, 0)
             } else {
-                let origin = scene.offset_origin(mesh.positions[v], n);
-                ao_at(&scene, origin, n, u32::MAX, v as u32, &sampling)
+                vertex_ao(&scene, mesh.positions[v], n, v as u32, &sampling)
             };
             if v % 1024 == 1023 {
                 progress(1024);
@@ -336,6 +335,28 @@ fn shade_portable(
         out.push((s.y * width + s.x, ao, rays));
     }
     out
+}
+
+/// AO at vertex `v` (position `p`, unit normal `n`) and the rays it took, on the widest
+/// instruction set this CPU has (as [`shade`]).
+fn vertex_ao(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::ray::wide_kernel_available() {
+        // SAFETY: the CPU supports every feature the function is compiled with (checked above).
+        return unsafe { vertex_ao_x86_64_v3(scene, p, n, v, sampling) };
+    }
+    vertex_ao_portable(scene, p, n, v, sampling)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn vertex_ao_x86_64_v3(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) {
+    vertex_ao_portable(scene, p, n, v, sampling)
+}
+
+#[inline(always)]
+fn vertex_ao_portable(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) {
+    ao_at(scene, scene.offset_origin(p, n), n, u32::MAX, v, sampling)
 }
 
 /// AO of one texel sample and the rays it took.
@@ -753,6 +774,13 @@ mod tests {
                 |v: &[(u32, f32, u32)]| v.iter().map(|&(i, ao, n)| (i, ao.to_bits(), n)).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b));
             assert!(a.iter().any(|t| t.1 < 0.9) && a.iter().all(|t| (0.0..=1.0).contains(&t.1)));
+            for (v, (&p, &n)) in mesh.positions.iter().zip(mesh.normals.as_ref().unwrap()).enumerate() {
+                let (a, b) = (
+                    vertex_ao(&scene, p, n, v as u32, &sampling),
+                    vertex_ao_portable(&scene, p, n, v as u32, &sampling),
+                );
+                assert_eq!((a.0.to_bits(), a.1), (b.0.to_bits(), b.1));
+            }
         }
     }
 
