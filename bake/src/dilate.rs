@@ -47,8 +47,8 @@ pub fn dilate(image: &mut Image, covered: &mut [bool], radius: u32) {
 /// Pass k only has to look at the empty neighbours of the texels pass k−1 filled (a texel next
 /// to an older one was filled by pass k−1 already), so after one scan for the chart borders
 /// the work is proportional to the dilated band, not to `radius` × the whole image. Within a
-/// pass every candidate reads the state the previous pass left, in index order: the result
-/// does not depend on the order or the thread count.
+/// pass every candidate reads only the state the previous pass left: the result does not
+/// depend on the order of the candidates or on the thread count.
 pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32) -> Vec<u32> {
     let mut seeds: Vec<u32> =
         covered.iter().enumerate().map(|(i, &c)| if c { i as u32 } else { NONE }).collect();
@@ -93,9 +93,11 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
         if candidates.is_empty() {
             break;
         }
-        candidates.sort_unstable();
+        // No sort: each candidate's seed depends only on the previous pass's state, so the
+        // order of the list (itself the same on every run) changes nothing.
         let chosen: Vec<u32> = candidates
             .par_iter()
+            .with_min_len(1024)
             .map(|&i| {
                 let (x, y) = div.column_row(i as u32);
                 let (x, y) = (x as i64, y as i64);
