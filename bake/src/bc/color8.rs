@@ -18,12 +18,18 @@
 //! and BC1 blocks with texels under the alpha cutoff (3-colour mode) go to the scalar
 //! [`super::bc1::encode_color`], chosen per block.
 //!
-//! The kernel is generic over its lane type: [`F8`] (eight `f32`, element-wise, which LLVM
-//! turns into AVX2 or SSE2 instructions) and plain `f32` (one block: the scalar reference of
-//! the tests). Every step is an IEEE-exact element-wise operation (add, mul, div, sqrt,
-//! compare, select; Rust never fuses `a * b + c`), so every build and
-//! lane type gives the same bits. The AVX2 build is chosen at run time
-//! ([`wide_kernel_available`]).
+//! The kernel is generic over its lane type: [`F8`] (eight `f32`, element-wise loops: the
+//! portable build), `avx::W8` (`__m256` intrinsics: the AVX2 + FMA build), `avx512::W16`
+//! (`__m512`: sixteen blocks, two groups, per call where the CPU has AVX-512F; compiled when
+//! rustc has those intrinsics, see `bake/build.rs`) and plain `f32` (one block: the scalar
+//! reference of the tests). Every step is an IEEE-exact element-wise operation (add, mul, div,
+//! compare, select; Rust never fuses `a * b + c`), and the sums that the SIMD builds do fuse
+//! are exact integers (so fused and unfused agree), so every build and lane type gives the
+//! same bits. The build is chosen at run time ([`wide_kernel_available`],
+//! [`wide16_available`]).
+//!
+//! Cost (`time_kernel` on a photo, loaded 2-core EPYC): `normal` ~25 ns/block AVX-512, ~34
+//! AVX2, ~90 portable; `fast` ~19 / ~26.
 
 use super::bc1::{encode_color, ColorMode};
 use super::Quality;
@@ -75,7 +81,6 @@ trait Lane:
     /// The larger value; `o` if either is NaN.
     fn max(self, o: Self) -> Self;
     fn abs(self) -> Self;
-    fn sqrt(self) -> Self;
     /// [`floor_clamped`] per lane.
     fn floor_clamped(self) -> Self;
     /// `self * b + c`, only where the exact result is a float (the kernel's integer sums), so
@@ -134,10 +139,6 @@ impl Lane for f32 {
     #[inline(always)]
     fn abs(self) -> Self {
         f32::abs(self)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        f32::sqrt(self)
     }
     #[inline(always)]
     fn floor_clamped(self) -> Self {
@@ -236,10 +237,6 @@ impl Lane for F8 {
     #[inline(always)]
     fn abs(self) -> Self {
         self.map(f32::abs)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        self.map(f32::sqrt)
     }
     #[inline(always)]
     fn floor_clamped(self) -> Self {
@@ -397,11 +394,6 @@ mod avx {
         fn abs(self) -> Self {
             // SAFETY: see `W8`.
             unsafe { W8(_mm256_and_ps(self.0, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX)))) }
-        }
-        #[inline(always)]
-        fn sqrt(self) -> Self {
-            // SAFETY: see `W8`.
-            unsafe { W8(_mm256_sqrt_ps(self.0)) }
         }
         #[inline(always)]
         fn floor_clamped(self) -> Self {
@@ -587,11 +579,6 @@ mod avx512 {
         fn abs(self) -> Self {
             // SAFETY: see `W16`.
             unsafe { W16(_mm512_abs_ps(self.0)) }
-        }
-        #[inline(always)]
-        fn sqrt(self) -> Self {
-            // SAFETY: see `W16`.
-            unsafe { W16(_mm512_sqrt_ps(self.0)) }
         }
         #[inline(always)]
         fn floor_clamped(self) -> Self {
@@ -834,20 +821,20 @@ fn kernel_n<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
     let m = v[0].abs().max(v[1].abs()).max(v[2].abs());
     let ok = L::splat(1e-30).lt(m);
     let inv = L::select(ok, L::splat(1.0) / m, zero);
-    v = v3(|k| L::select(ok, v[k] * inv, v[k]));
-    let len2 = norm(v);
-    let ok = L::splat(1e-24).lt(len2);
-    let inv = L::select(ok, L::splat(1.0) / len2.sqrt(), zero);
-    let axis = v3(|k| L::select(ok, v[k] * inv, L::splat(0.57735)));
+    // The axis, unnormalised (largest component ±1, so 1 <= |axis|² <= 3; the gray diagonal
+    // when the block has no spread): the endpoints are mean + axis · p / |axis|² for the extreme
+    // projections p, so no square root, and the division is off the projections' path.
+    let axis = v3(|k| L::select(ok, v[k] * inv, L::splat(1.0)));
+    let inv_len2 = L::splat(1.0) / norm(axis);
     let (mut lo, mut hi) = (L::splat(f32::INFINITY), L::splat(f32::NEG_INFINITY));
     for t in 0..16 {
         let p = x[t][0] * axis[0] + x[t][1] * axis[1] + x[t][2] * axis[2];
         lo = lo.min(p);
         hi = hi.max(p);
     }
-    // Extreme projections relative to the mean's.
+    // Extreme projections relative to the mean's, over |axis|².
     let pm = mean[0] * axis[0] + mean[1] * axis[1] + mean[2] * axis[2];
-    let (lo, hi) = (lo - pm, hi - pm);
+    let (lo, hi) = ((lo - pm) * inv_len2, (hi - pm) * inv_len2);
     let var = cov[0] + cov[3] + cov[5];
     let qa = quantize(v3(|k| mean[k] + axis[k] * hi));
     let qb = quantize(v3(|k| mean[k] + axis[k] * lo));
