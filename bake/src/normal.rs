@@ -302,6 +302,7 @@ struct SampleResult {
 }
 
 impl Tracer<'_> {
+    #[inline(always)]
     fn closest(&self, group: &HighGroup, origin: Vec3, dir: Vec3, max: f32) -> Option<Hit> {
         if self.opts.ignore_backfaces {
             let normals = &self.high_face_normals;
@@ -313,6 +314,7 @@ impl Tracer<'_> {
         }
     }
 
+    #[inline(always)]
     fn high_normal(&self, tri: u32, bary: [f32; 3]) -> Vec3 {
         let face = self.high_face_normals[tri as usize];
         match &self.high.normals {
@@ -321,6 +323,7 @@ impl Tracer<'_> {
         }
     }
 
+    #[inline(always)]
     fn trace(&self, s: &TexelSample) -> SampleResult {
         let p = s.position;
         let bary = Vec3::from_array(s.barycentrics);
@@ -336,47 +339,52 @@ impl Tracer<'_> {
             None => self.groups.first(),
         };
         // (hit, hit point, outward direction of the ray for the height)
-        let found: Option<(Hit, Vec3, Vec3)> = group.and_then(|group| {
-            if let Some(cage) = self.cage {
-                let idx = cage.indices[s.triangle as usize];
-                let c = cage.positions[idx[0] as usize] * bary.x
-                    + cage.positions[idx[1] as usize] * bary.y
-                    + cage.positions[idx[2] as usize] * bary.z;
-                let to_low = p - c;
-                let len = to_low.length();
-                let (origin, dir, max) = if len > 1e-7 * (1.0 + p.abs().max_element()) {
-                    (c, to_low / len, len + self.back)
+        // A match, not `and_then`: the closure would be compiled without the v3 features of
+        // `bake_tile_x86_64_v3`, and the kernel call in it would not inline.
+        let found: Option<(Hit, Vec3, Vec3)> = match group {
+            None => None,
+            Some(group) => {
+                if let Some(cage) = self.cage {
+                    let idx = cage.indices[s.triangle as usize];
+                    let c = cage.positions[idx[0] as usize] * bary.x
+                        + cage.positions[idx[1] as usize] * bary.y
+                        + cage.positions[idx[2] as usize] * bary.z;
+                    let to_low = p - c;
+                    let len = to_low.length();
+                    let (origin, dir, max) = if len > 1e-7 * (1.0 + p.abs().max_element()) {
+                        (c, to_low / len, len + self.back)
+                    } else {
+                        (p, -d, self.back)
+                    };
+                    self.closest(group, origin, dir, max).map(|h| (h, origin + dir * h.t, -dir))
                 } else {
-                    (p, -d, self.back)
-                };
-                self.closest(group, origin, dir, max).map(|h| (h, origin + dir * h.t, -dir))
-            } else {
-                match self.opts.hit_selection {
-                    HitSelection::FirstFromCage => {
-                        let origin = p + d * self.front;
-                        self.closest(group, origin, -d, self.front + self.back)
-                            .map(|h| (h, origin - d * h.t, d))
-                    }
-                    HitSelection::NearestToSurface => {
-                        // Both rays start `lead` behind P, so a high surface through P itself
-                        // (flat areas of a sculpt coincide with the low mesh) is found by both
-                        // instead of by neither; distances are then measured from P.
-                        let lead = NEAREST_LEAD * (self.front + self.back);
-                        let out = self.closest(group, p - d * lead, d, self.front + lead);
-                        let inn = self.closest(group, p + d * lead, -d, self.back + lead);
-                        let from_p = |h: &Hit| (h.t - lead).abs();
-                        match (out, inn) {
-                            (Some(o), Some(i)) if from_p(&i) < from_p(&o) => {
-                                Some((i, p - d * (i.t - lead), d))
+                    match self.opts.hit_selection {
+                        HitSelection::FirstFromCage => {
+                            let origin = p + d * self.front;
+                            self.closest(group, origin, -d, self.front + self.back)
+                                .map(|h| (h, origin - d * h.t, d))
+                        }
+                        HitSelection::NearestToSurface => {
+                            // Both rays start `lead` behind P, so a high surface through P itself
+                            // (flat areas of a sculpt coincide with the low mesh) is found by both
+                            // instead of by neither; distances are then measured from P.
+                            let lead = NEAREST_LEAD * (self.front + self.back);
+                            let out = self.closest(group, p - d * lead, d, self.front + lead);
+                            let inn = self.closest(group, p + d * lead, -d, self.back + lead);
+                            let from_p = |h: &Hit| (h.t - lead).abs();
+                            match (out, inn) {
+                                (Some(o), Some(i)) if from_p(&i) < from_p(&o) => {
+                                    Some((i, p - d * (i.t - lead), d))
+                                }
+                                (Some(o), _) => Some((o, p + d * (o.t - lead), d)),
+                                (None, Some(i)) => Some((i, p - d * (i.t - lead), d)),
+                                (None, None) => None,
                             }
-                            (Some(o), _) => Some((o, p + d * (o.t - lead), d)),
-                            (None, Some(i)) => Some((i, p - d * (i.t - lead), d)),
-                            (None, None) => None,
                         }
                     }
                 }
             }
-        });
+        };
         let low_value = if self.opts.object_space { s.normal } else { Vec3::Z };
         let Some((hit, point, outward)) = found else {
             return SampleResult { value: low_value, hit: false, degenerate: false, height: 0.0 };
@@ -404,6 +412,81 @@ struct TexelOut {
     samples: u32,
     missed: u32,
     degenerate: u32,
+}
+
+/// Rasterizes tile `i` and bakes its texels, on the widest instruction set this CPU has.
+///
+/// The per-sample work around the rays (normal interpolation, hit selection, tangent-frame
+/// encoding) is compiled for x86-64-v3 as well as for the baseline and chosen at run time, like
+/// the AO baker's texel loop: the ray kernel's AVX2 entry then inlines into the loop instead of
+/// being a call per ray. Both copies compute the same floats (Rust never contracts `a * b + c`
+/// into an FMA), so the map does not depend on the CPU; `KILN_PORTABLE_KERNEL=1` forces the
+/// baseline copy.
+fn bake_tile(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::ray::wide_kernel_available() {
+        // SAFETY: the CPU supports every feature the function is compiled with (checked above).
+        return unsafe { bake_tile_x86_64_v3(tracer, raster, i, width) };
+    }
+    bake_tile_portable(tracer, raster, i, width)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn bake_tile_x86_64_v3(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
+    bake_tile_portable(tracer, raster, i, width)
+}
+
+// Plain loops, no closures: a closure would be a function of its own, compiled without the
+// caller's target features.
+#[inline(always)]
+fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
+    let samples = raster.rasterize_tile(i);
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < samples.len() {
+        let (x, y) = (samples[k].x, samples[k].y);
+        let mut end = k;
+        while end < samples.len() && samples[end].x == x && samples[end].y == y {
+            end += 1;
+        }
+        let mut sum = Vec3::ZERO;
+        let (mut missed, mut degenerate, mut hits) = (0u32, 0u32, 0u32);
+        let mut height = 0.0f32;
+        for s in &samples[k..end] {
+            let r = tracer.trace(s);
+            sum += r.value;
+            if r.hit {
+                hits += 1;
+                height += r.height;
+            } else {
+                missed += 1;
+            }
+            degenerate += r.degenerate as u32;
+        }
+        let count = (end - k) as u32;
+        let rgb = if hits == 0 && tracer.opts.miss_color.is_some() {
+            tracer.opts.miss_color.unwrap_or_default()
+        } else {
+            let fallback = if tracer.opts.object_space { samples[k].normal } else { Vec3::Z };
+            let mut v = sum.try_normalize().unwrap_or(fallback);
+            if tracer.opts.y_down && !tracer.opts.object_space {
+                v.y = -v.y;
+            }
+            (v * 0.5 + Vec3::splat(0.5)).to_array()
+        };
+        out.push(TexelOut {
+            index: y as usize * width + x as usize,
+            rgb,
+            missed_fraction: missed as f32 / count as f32,
+            height: if hits > 0 { height / hits as f32 } else { 0.0 },
+            samples: count,
+            missed,
+            degenerate,
+        });
+        k = end;
+    }
+    out
 }
 
 fn validate_options(opts: &NormalBakeOptions) -> Result<u32> {
@@ -543,57 +626,8 @@ pub fn bake_normal_map(
     let tracer =
         Tracer { low, cage, high, high_face_normals, groups, low_group, ray_normals, front, back, opts };
     let width = opts.width as usize;
-    let per_tile: Vec<Vec<TexelOut>> = (0..raster.tile_count())
-        .into_par_iter()
-        .map(|i| {
-            let samples = raster.rasterize_tile(i);
-            let mut out = Vec::new();
-            let mut k = 0;
-            while k < samples.len() {
-                let (x, y) = (samples[k].x, samples[k].y);
-                let mut end = k;
-                while end < samples.len() && samples[end].x == x && samples[end].y == y {
-                    end += 1;
-                }
-                let mut sum = Vec3::ZERO;
-                let (mut missed, mut degenerate, mut hits) = (0u32, 0u32, 0u32);
-                let mut height = 0.0f32;
-                for s in &samples[k..end] {
-                    let r = tracer.trace(s);
-                    sum += r.value;
-                    if r.hit {
-                        hits += 1;
-                        height += r.height;
-                    } else {
-                        missed += 1;
-                    }
-                    degenerate += r.degenerate as u32;
-                }
-                let count = (end - k) as u32;
-                let rgb = if hits == 0 && opts.miss_color.is_some() {
-                    opts.miss_color.unwrap_or_default()
-                } else {
-                    let fallback = if opts.object_space { samples[k].normal } else { Vec3::Z };
-                    let mut v = sum.try_normalize().unwrap_or(fallback);
-                    if opts.y_down && !opts.object_space {
-                        v.y = -v.y;
-                    }
-                    (v * 0.5 + Vec3::splat(0.5)).to_array()
-                };
-                out.push(TexelOut {
-                    index: y as usize * width + x as usize,
-                    rgb,
-                    missed_fraction: missed as f32 / count as f32,
-                    height: if hits > 0 { height / hits as f32 } else { 0.0 },
-                    samples: count,
-                    missed,
-                    degenerate,
-                });
-                k = end;
-            }
-            out
-        })
-        .collect();
+    let per_tile: Vec<Vec<TexelOut>> =
+        (0..raster.tile_count()).into_par_iter().map(|i| bake_tile(&tracer, &raster, i, width)).collect();
     stats.seconds.rays = t2.elapsed().as_secs_f64();
 
     let t3 = Instant::now();
