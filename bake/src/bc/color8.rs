@@ -1043,6 +1043,18 @@ pub fn encode_row(
     // The last constant block's colour and code (no colour has bit 24 set: none yet).
     let mut last_flat = (1u32 << 24, [0u8; 8]);
     let mut emit = |bx0: usize, n: usize, px: &[[u32; LANES]; 16], kind: &[u8; LANES], enc: &[[u8; 8]]| {
+        if n == LANES && *kind == [0; LANES] {
+            // A whole group of the kernel's blocks (the common case): no per-lane match, and
+            // one store when the blocks are contiguous (BC1).
+            if stride == 8 && offset == 0 {
+                out[bx0 * 8..][..8 * LANES].copy_from_slice(enc[..LANES].as_flattened());
+            } else {
+                for (l, e) in enc[..LANES].iter().enumerate() {
+                    out[(bx0 + l) * stride + offset..][..8].copy_from_slice(e);
+                }
+            }
+            return;
+        }
         for l in 0..n {
             let dst = &mut out[(bx0 + l) * stride + offset..][..8];
             match kind[l] {
