@@ -61,18 +61,20 @@ pub fn nearest_seeds(covered: &[bool], width: usize, height: usize, radius: u32)
         .into_par_iter()
         .flat_map_iter(|y| {
             let row = |r: usize| &covered[r * width..(r + 1) * width];
-            let above = (y > 0).then(|| row(y - 1));
-            let below = (y + 1 < height).then(|| row(y + 1));
             let here = row(y);
+            // Texels beyond the image border are not neighbours: a missing row or column stands
+            // in as the texel's own, which `here` already requires covered.
+            let above = if y > 0 { row(y - 1) } else { here };
+            let below = if y + 1 < height { row(y + 1) } else { here };
+            // Column x of the 3-row band is full when all its texels are covered; a texel is on
+            // the frontier when it is covered and a column of its 3×3 block is not full. Byte
+            // ANDs instead of per-texel slice scans (the hot spot of the scan).
+            let full: Vec<bool> = here.iter().zip(above).zip(below).map(|((&h, &a), &b)| h & a & b).collect();
             (0..width)
                 .filter(move |&x| {
-                    if !here[x] {
-                        return false;
-                    }
-                    let (x0, x1) = (x.saturating_sub(1), (x + 1).min(width - 1));
-                    let empty_in = |r: &[bool]| r[x0..=x1].iter().any(|&c| !c);
-                    // Texels beyond the image border are not neighbours.
-                    empty_in(here) || above.is_some_and(empty_in) || below.is_some_and(empty_in)
+                    let left = full[x.saturating_sub(1)];
+                    let right = full[(x + 1).min(width - 1)];
+                    here[x] && !(left & full[x] & right)
                 })
                 .map(move |x| y * width + x)
         })
