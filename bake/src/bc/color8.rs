@@ -86,6 +86,8 @@ trait Lane:
     /// `self * b + c`, only where the exact result is a float (the kernel's integer sums), so
     /// that a fused multiply-add gives the same bits as a multiply and an add.
     fn mul_add_exact(self, b: Self, c: Self) -> Self;
+    /// Whether every lane is ±0 (false if any is NaN).
+    fn all_zero(self) -> bool;
 }
 
 /// `floor(v)` of a value that a NaN-safe clamp has put in `0.0..=256.0` (all callers: a
@@ -147,6 +149,10 @@ impl Lane for f32 {
     #[inline(always)]
     fn mul_add_exact(self, b: Self, c: Self) -> Self {
         self * b + c
+    }
+    #[inline(always)]
+    fn all_zero(self) -> bool {
+        self == 0.0
     }
 }
 
@@ -245,6 +251,10 @@ impl Lane for F8 {
     #[inline(always)]
     fn mul_add_exact(self, b: Self, c: Self) -> Self {
         self * b + c
+    }
+    #[inline(always)]
+    fn all_zero(self) -> bool {
+        self.0.iter().all(|&v| v == 0.0)
     }
 }
 
@@ -404,6 +414,11 @@ mod avx {
         fn mul_add_exact(self, b: Self, c: Self) -> Self {
             // SAFETY: see `W8` (the AVX2 build needs FMA too). Exact results: fused = unfused.
             unsafe { W8(_mm256_fmadd_ps(self.0, b.0, c.0)) }
+        }
+        #[inline(always)]
+        fn all_zero(self) -> bool {
+            // SAFETY: see `W8`. Unordered `!=`: true on NaN, as `!=`.
+            unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_NEQ_UQ>(self.0, _mm256_setzero_ps())) == 0 }
         }
     }
 
@@ -590,6 +605,11 @@ mod avx512 {
             // SAFETY: see `W16`. Exact results: fused = unfused.
             unsafe { W16(_mm512_fmadd_ps(self.0, b.0, c.0)) }
         }
+        #[inline(always)]
+        fn all_zero(self) -> bool {
+            // SAFETY: see `W16`. Unordered `!=`: true on NaN, as `!=`.
+            unsafe { _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(self.0, _mm512_setzero_ps()) == 0 }
+        }
     }
 
     /// The kernel's texels of two groups: lanes 0..8 from `a`, 8..16 from `b`.
@@ -693,12 +713,17 @@ fn quantize<L: Lane>(c: [L; 3]) -> [L; 3] {
     [r, g, b]
 }
 
+/// The 5:6:5 word of fields `q` (an exact integer).
+#[inline(always)]
+fn word<L: Lane>(q: [L; 3]) -> L {
+    q[0] * L::splat(WORD[0]) + q[1] * L::splat(WORD[1]) + q[2] * L::splat(WORD[2])
+}
+
 /// Indexes the texels `x` against the 4-colour palette of fields `qa`, `qb` (ordered so the
 /// larger word is c0): the candidate with its error and least-squares sums; `var` is the
 /// texels' Σ |x − mean|², `mean` their mean.
 #[inline(always)]
 fn evaluate<L: Lane>(x: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L; 3]) -> Cand<L> {
-    let word = |q: [L; 3]| q[0] * L::splat(WORD[0]) + q[1] * L::splat(WORD[1]) + q[2] * L::splat(WORD[2]);
     let (wa, wb) = (word(qa), word(qb));
     let swap = wa.lt(wb);
     let q0 = v3(|k| L::select(swap, qb[k], qa[k]));
@@ -843,6 +868,14 @@ fn kernel_n<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
         let (fa, fb, ok) = least_squares(&best);
         let qa = quantize(v3(|k| mean[k] + fa[k]));
         let qb = quantize(v3(|k| mean[k] + fb[k]));
+        // Where a lane's refit lands on its current endpoints (or is singular), evaluating it
+        // again cannot win (the same error, not below itself); when that holds in every lane
+        // nothing changes, in this refit or any later one (the same inputs): stop. Exact.
+        let (wa, wb) = (word(qa), word(qb));
+        let moved = (wa.max(wb) - best.w0).abs() + (wa.min(wb) - best.w1).abs();
+        if L::select(ok, moved, L::splat(0.0)).all_zero() {
+            break;
+        }
         let c = evaluate(x, var, mean, qa, qb);
         let take = L::and(ok, c.err.lt(best.err));
         best.w0 = L::select(take, c.w0, best.w0);
