@@ -243,13 +243,19 @@ impl<'a> Rasterizer<'a> {
             let tri = self.tris[t as usize].as_ref().expect("binned triangles are prepared");
             let Some((x0, y0, x1, y1)) = clip_box(tri, tile, self.width, self.height) else { continue };
             let edges = EdgeEquations::new(tri);
+            // The edge values stepped along each row (exact integers: the same answers as
+            // `edges.contains` at every point, with one add per edge instead of two multiplies).
+            let step = edges.a.map(|a| a * FIXED);
             for y in y0..y1 {
-                for x in x0..x1 {
-                    let base = (((y - tile.y0) as usize) * tw + (x - tile.x0) as usize) * nn;
-                    for s in 0..nn {
-                        if cover[base + s] == u32::MAX && edges.contains(at(x, y, s)) {
-                            cover[base + s] = t;
+                let base_row = ((y - tile.y0) as usize) * tw;
+                for s in 0..nn {
+                    let [mut e0, mut e1, mut e2] = edges.values(at(x0, y, s));
+                    for x in x0..x1 {
+                        let c = &mut cover[(base_row + (x - tile.x0) as usize) * nn + s];
+                        if *c == u32::MAX && e0 > 0 && e1 > 0 && e2 > 0 {
+                            *c = t;
                         }
+                        (e0, e1, e2) = (e0 + step[0], e1 + step[1], e2 + step[2]);
                     }
                 }
             }
@@ -441,9 +447,16 @@ impl EdgeEquations {
         e
     }
 
-    #[inline(always)]
+    /// Fill-rule containment of `p` (the rasterizer steps [`EdgeEquations::values`] instead).
+    #[cfg(test)]
     fn contains(&self, p: [i64; 2]) -> bool {
-        (0..3).all(|k| self.a[k] * p[0] + self.b[k] * p[1] + self.c[k] > 0)
+        self.values(p).iter().all(|&e| e > 0)
+    }
+
+    /// The three edge values at `p` (`p` is inside when all are positive).
+    #[inline(always)]
+    fn values(&self, p: [i64; 2]) -> [i64; 3] {
+        [0, 1, 2].map(|k| self.a[k] * p[0] + self.b[k] * p[1] + self.c[k])
     }
 }
 
