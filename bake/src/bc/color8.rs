@@ -1107,27 +1107,33 @@ pub fn encode_row(
     };
     let needs_kernel = |n: usize, kind: &[u8; LANES]| kind[..n].contains(&0);
     let wide16 = wide && wide16_available();
-    let (mut pa, mut pb) = ([[0u32; LANES]; 16], [[0u32; LANES]; 16]);
-    let mut enc = [[0u8; 8]; 2 * LANES];
+    // Cache-line aligned: the kernel reads each group with full-width loads, and on the stack
+    // their alignment would otherwise vary with the process's stack offset.
+    #[repr(align(64))]
+    struct Aligned<T>(T);
+    let (mut pa, mut pb) = (Aligned([[0u32; LANES]; 16]), Aligned([[0u32; LANES]; 16]));
+    let (pa, pb) = (&mut pa.0, &mut pb.0);
+    let mut enc = Aligned([[0u8; 8]; 2 * LANES]);
+    let enc = &mut enc.0;
     let mut bx0 = 0;
     while bx0 < bw {
-        let (na, ka) = load(bx0, &mut pa);
+        let (na, ka) = load(bx0, pa);
         if wide16 && bx0 + LANES < bw {
             // Two groups per AVX-512 call.
-            let (nb, kb) = load(bx0 + LANES, &mut pb);
+            let (nb, kb) = load(bx0 + LANES, pb);
             if needs_kernel(na, &ka) || needs_kernel(nb, &kb) {
-                enc = kernel_group16(&pa, &pb, quality);
+                *enc = kernel_group16(pa, pb, quality);
             }
-            emit(bx0, na, &pa, &ka, &enc[..LANES]);
-            emit(bx0 + LANES, nb, &pb, &kb, &enc[LANES..]);
+            emit(bx0, na, pa, &ka, &enc[..LANES]);
+            emit(bx0 + LANES, nb, pb, &kb, &enc[LANES..]);
             bx0 += 2 * LANES;
             continue;
         }
         // Flat areas: no kernel call when no lane needs it.
         if needs_kernel(na, &ka) {
-            enc[..LANES].copy_from_slice(&kernel_group(&pa, quality, wide));
+            enc[..LANES].copy_from_slice(&kernel_group(pa, quality, wide));
         }
-        emit(bx0, na, &pa, &ka, &enc[..LANES]);
+        emit(bx0, na, pa, &ka, &enc[..LANES]);
         bx0 += LANES;
     }
 }
