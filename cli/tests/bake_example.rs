@@ -107,8 +107,10 @@ fn a_killed_bake_leaves_the_previous_outputs_intact() {
     for f in ["crate_low.obj", "ground.obj"] {
         std::fs::copy(fixtures().join("crate").join(f), dir.join(f)).unwrap();
     }
+    // `noise_threshold = 0` (fixed sampling): with adaptive sampling most texels stop early, and
+    // the slow bake below would finish within the wait.
     let config = |samples: u32| {
-        format!("schema = 1\nname = \"k\"\n[inputs]\nlow = \"crate_low.obj\"\noccluders = [\"ground.obj\"]\n[atlas]\nresolution = 256\n[maps.ao]\nsamples = {samples}\n")
+        format!("schema = 1\nname = \"k\"\n[inputs]\nlow = \"crate_low.obj\"\noccluders = [\"ground.obj\"]\n[atlas]\nresolution = 256\n[maps.ao]\nsamples = {samples}\nnoise_threshold = 0.0\n")
     };
     write(&dir, "k.bake.toml", &config(8));
     let o = run_in(&dir, &["bake", "."]);
