@@ -39,9 +39,16 @@ impl RayPre {
         if !(o.is_finite() && d.is_finite()) {
             return None;
         }
-        let inv = [1.0 / d.x, 1.0 / d.y, 1.0 / d.z];
+        Some(RayPre::with_inverse(o.to_array(), d.to_array(), [1.0 / d.x, 1.0 / d.y, 1.0 / d.z]))
+    }
+
+    /// The ray from finite `o` and `d` and `inv = 1 / d` per axis, which the caller has already
+    /// computed (a bundle divides all its directions at once): the near planes follow the sign
+    /// bit of `inv`.
+    #[inline(always)]
+    pub fn with_inverse(o: [f32; 3], d: [f32; 3], inv: [f32; 3]) -> RayPre {
         let near = std::array::from_fn(|a| 2 * a + inv[a].is_sign_negative() as usize);
-        Some(RayPre { o: o.to_array(), d: d.to_array(), inv, near })
+        RayPre { o, d, inv, near }
     }
 }
 
@@ -261,9 +268,7 @@ pub(super) fn occluded_bundle<L: Lanes>(
         if !d.iter().all(|c| c.is_finite()) {
             continue;
         }
-        let inv = [inv[0][j], inv[1][j], inv[2][j]];
-        let near = std::array::from_fn(|a| 2 * a + inv[a].is_sign_negative() as usize);
-        let ray = RayPre { o: origin.to_array(), d, inv, near };
+        let ray = RayPre::with_inverse(origin.to_array(), d, [inv[0][j], inv[1][j], inv[2][j]]);
         hits |= (occluded(bvh, &lanes(ray), tmax, skip, stack) as u32) << j;
     }
     hits
