@@ -306,11 +306,11 @@ impl Tracer<'_> {
     fn closest(&self, group: &HighGroup, origin: Vec3, dir: Vec3, max: f32) -> Option<Hit> {
         if self.opts.ignore_backfaces {
             let normals = &self.high_face_normals;
-            group.scene.closest_hit_where(origin, dir, max, |local| {
+            group.scene.closest_hit_inline(origin, dir, max, |local| {
                 normals[group.high_triangle(local) as usize].dot(dir) <= 0.0
             })
         } else {
-            group.scene.closest_hit(origin, dir, max, u32::MAX)
+            group.scene.closest_hit_inline(origin, dir, max, |_| true)
         }
     }
 
@@ -323,8 +323,9 @@ impl Tracer<'_> {
         }
     }
 
+    /// The first half of a sample: its ray and hit selection.
     #[inline(always)]
-    fn trace(&self, s: &TexelSample) -> SampleResult {
+    fn trace(&self, s: &TexelSample) -> Traced {
         let p = s.position;
         let bary = Vec3::from_array(s.barycentrics);
         let d = match &self.ray_normals {
@@ -385,22 +386,48 @@ impl Tracer<'_> {
                 }
             }
         };
-        let low_value = if self.opts.object_space { s.normal } else { Vec3::Z };
-        let Some((hit, point, outward)) = found else {
+        let Some((hit, point, outward)) = found else { return Traced::MISS };
+        Traced {
+            triangle: group.expect("a hit has a group").high_triangle(hit.triangle),
+            barycentrics: hit.barycentrics,
+            height: (point - p).dot(outward),
+        }
+    }
+
+    /// The second half of a sample, from what its ray found: the high normal at the hit in the
+    /// map's space.
+    #[inline(always)]
+    fn shade(&self, s: &TexelSample, r: &Traced) -> SampleResult {
+        if r.triangle == u32::MAX {
+            let low_value = if self.opts.object_space { s.normal } else { Vec3::Z };
             return SampleResult { value: low_value, hit: false, degenerate: false, height: 0.0 };
-        };
-        let tri = group.expect("a hit has a group").high_triangle(hit.triangle);
-        let n_high = self.high_normal(tri, hit.barycentrics);
-        let height = (point - p).dot(outward);
+        }
+        let n_high = self.high_normal(r.triangle, r.barycentrics);
+        let height = r.height;
         if self.opts.object_space {
             return SampleResult { value: n_high, hit: true, degenerate: false, height };
         }
-        let frame = TangentFrame::at(self.low, s.triangle as usize, bary);
+        let frame = TangentFrame::at(self.low, s.triangle as usize, Vec3::from_array(s.barycentrics));
         match frame.encode(n_high) {
             Some(ts) => SampleResult { value: ts, hit: true, degenerate: false, height },
             None => SampleResult { value: Vec3::Z, hit: true, degenerate: true, height },
         }
     }
+}
+
+/// What one sample's ray found.
+#[derive(Clone, Copy)]
+struct Traced {
+    /// High triangle id (`u32::MAX`: the ray missed).
+    triangle: u32,
+    /// Weights of that triangle's corners at the hit.
+    barycentrics: [f32; 3],
+    /// Signed distance from the low surface point to the hit along the outward direction.
+    height: f32,
+}
+
+impl Traced {
+    const MISS: Traced = Traced { triangle: u32::MAX, barycentrics: [0.0; 3], height: 0.0 };
 }
 
 /// One baked texel.
@@ -441,8 +468,16 @@ unsafe fn bake_tile_x86_64_v3(tracer: &Tracer, raster: &Rasterizer, i: usize, wi
 // caller's target features.
 #[inline(always)]
 fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
-    let samples = raster.rasterize_tile(i);
-    let mut out = Vec::new();
+    let samples = raster.rasterize_tile_inline(i);
+    // All rays first, then all shading: the shading of one sample (normalisations, the frame
+    // inverse: chains of square roots and divisions) does not wait for its ray's traversal, so
+    // the shading of consecutive samples overlaps in the CPU (same operations per sample, so
+    // the same bits as tracing and shading each sample in turn).
+    let mut traced = Vec::with_capacity(samples.len());
+    for s in &samples {
+        traced.push(tracer.trace(s));
+    }
+    let mut out = Vec::with_capacity(samples.len());
     let mut k = 0;
     while k < samples.len() {
         let (x, y) = (samples[k].x, samples[k].y);
@@ -453,8 +488,8 @@ fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usi
         let mut sum = Vec3::ZERO;
         let (mut missed, mut degenerate, mut hits) = (0u32, 0u32, 0u32);
         let mut height = 0.0f32;
-        for s in &samples[k..end] {
-            let r = tracer.trace(s);
+        for (s, t) in samples[k..end].iter().zip(&traced[k..end]) {
+            let r = tracer.shade(s, t);
             sum += r.value;
             if r.hit {
                 hits += 1;

@@ -32,6 +32,7 @@ pub fn smooth_normals(mesh: &Mesh) -> Vec<Vec3> {
 
 /// The unit barycentric interpolation of per-vertex `normals` over triangle `tri` of `mesh`
 /// (`None` where the interpolated vector vanishes, e.g. across a fold).
+#[inline(always)]
 pub fn interpolate(normals: &[Vec3], mesh: &Mesh, tri: u32, bary: Vec3) -> Option<Vec3> {
     let idx = mesh.indices[tri as usize];
     (normals[idx[0] as usize] * bary.x

@@ -226,6 +226,13 @@ impl<'a> Rasterizer<'a> {
     /// All samples of tile `index`, texels in row-major order, the sub-samples of one texel
     /// consecutive in `sub` order.
     pub fn rasterize_tile(&self, index: usize) -> Vec<TexelSample> {
+        self.rasterize_tile_inline(index)
+    }
+
+    /// [`Rasterizer::rasterize_tile`], inlined into the caller (so that a baker's per-texel loop
+    /// compiled for x86-64-v3 rasterizes with those instructions too; the same floats either way).
+    #[inline(always)]
+    pub(crate) fn rasterize_tile_inline(&self, index: usize) -> Vec<TexelSample> {
         let tile = self.tile(index);
         let bin = &self.bins[index];
         if bin.is_empty() {
@@ -235,7 +242,8 @@ impl<'a> Rasterizer<'a> {
         let tw = (tile.x1 - tile.x0) as usize;
         let th = (tile.y1 - tile.y0) as usize;
         let nn = n * n;
-        let subs: Vec<[i64; 2]> = (0..nn).map(|s| sub_point(0, 0, s, n)).collect();
+        let subs: [[i64; 2]; (MAX_SUPERSAMPLE * MAX_SUPERSAMPLE) as usize] =
+            std::array::from_fn(|s| if s < nn { sub_point(0, 0, s, n) } else { [0, 0] });
         let at = |x: u32, y: u32, s: usize| [x as i64 * FIXED + subs[s][0], y as i64 * FIXED + subs[s][1]];
         // Interior pass: the lowest triangle id whose fill rule contains each sub-sample point.
         let mut cover = vec![u32::MAX; tw * th * nn];
@@ -261,11 +269,13 @@ impl<'a> Rasterizer<'a> {
             }
         }
         // Anchor pass, only for texels with an uncovered sub-sample: the overlapping triangle
-        // nearest to the texel's sample point (ties to the lowest id).
-        let mut anchor: Vec<(f64, u32)> = vec![(f64::INFINITY, u32::MAX); tw * th];
-        let needs_anchor: Vec<bool> =
-            (0..tw * th).map(|i| cover[i * nn..(i + 1) * nn].contains(&u32::MAX)).collect();
-        if needs_anchor.iter().any(|&b| b) {
+        // nearest to the texel's sample point (ties to the lowest id). Tiles inside a chart
+        // (every sample covered) skip it and keep no anchors.
+        let mut anchor: Vec<(f64, u32)> = Vec::new();
+        if cover.contains(&u32::MAX) {
+            anchor = vec![(f64::INFINITY, u32::MAX); tw * th];
+            let needs_anchor: Vec<bool> =
+                (0..tw * th).map(|i| cover[i * nn..(i + 1) * nn].contains(&u32::MAX)).collect();
             for &t in bin {
                 let tri = self.tris[t as usize].as_ref().expect("binned triangles are prepared");
                 let Some((x0, y0, x1, y1)) = clip_box(tri, tile, self.width, self.height) else { continue };
@@ -284,12 +294,30 @@ impl<'a> Rasterizer<'a> {
                 }
             }
         }
+        // The sample points' coordinates in texel units and as UVs, per column (and x
+        // sub-sample) and per row (and y sub-sample): the values `to_texels` and the UV division
+        // give at every point, computed once per tile instead of once per sample.
+        const LEN: usize = (TILE * MAX_SUPERSAMPLE) as usize;
+        let (wf, hf) = (self.width as f64, self.height as f64);
+        let mut col_texels = [0.0f64; LEN];
+        let mut col_uv = [0.0f32; LEN];
+        for k in 0..tw * n {
+            let v = to_texels(at(tile.x0 + (k / n) as u32, 0, k % n))[0];
+            (col_texels[k], col_uv[k]) = (v, (v / wf) as f32);
+        }
+        let mut row_texels = [0.0f64; LEN];
+        let mut row_uv = [0.0f32; LEN];
+        for k in 0..th * n {
+            let v = to_texels(at(0, tile.y0 + (k / n) as u32, (k % n) * n))[1];
+            (row_texels[k], row_uv[k]) = (v, (v / hf) as f32);
+        }
         let mut out = Vec::with_capacity(cover.len());
         for y in tile.y0..tile.y1 {
+            let ry = (y - tile.y0) as usize;
             for x in tile.x0..tile.x1 {
-                let i = ((y - tile.y0) as usize) * tw + (x - tile.x0) as usize;
+                let rx = (x - tile.x0) as usize;
+                let i = ry * tw + rx;
                 for s in 0..nn {
-                    let p = at(x, y, s);
                     let t = cover[i * nn + s];
                     let (t, inside_tri) = if t != u32::MAX {
                         (t, true)
@@ -299,17 +327,24 @@ impl<'a> Rasterizer<'a> {
                         continue;
                     };
                     let tri = self.tris[t as usize].as_ref().expect("covering triangles are prepared");
-                    let (w, q) = if inside_tri {
+                    let (cx, cy) = (rx * n + s % n, ry * n + s / n);
+                    let pf = [col_texels[cx], row_texels[cy]];
+                    let sample = if inside_tri {
                         // The point is inside the fixed-point triangle; it can still lie a
                         // rounding error outside the unrounded one, and on a sliver the weights
                         // of such a point are far from any point of the triangle. Weigh the
                         // nearest point of the unrounded triangle (the point itself when inside).
-                        let pf = to_texels(p);
-                        (nearest_point(tri, pf).0 .0, pf)
+                        let w = match inside_weights(tri, pf) {
+                            Some(w) => w,
+                            None => nearest_point(tri, pf).0 .0,
+                        };
+                        self.sample(x, y, s as u32, t, tri, w, Vec2::new(col_uv[cx], row_uv[cy]), true)
                     } else {
-                        nearest_point(tri, to_texels(p)).0
+                        let (w, q) = nearest_point(tri, pf).0;
+                        let uv = Vec2::new((q[0] / wf) as f32, (q[1] / hf) as f32);
+                        self.sample(x, y, s as u32, t, tri, w, uv, false)
                     };
-                    out.push(self.sample(x, y, s as u32, t, tri, w, q, inside_tri));
+                    out.push(sample);
                 }
             }
         }
@@ -323,9 +358,10 @@ impl<'a> Rasterizer<'a> {
         per_tile.concat()
     }
 
-    /// Builds the sample record from weights `w` over the reordered corners and the point `q`
-    /// sampled, in texel units.
+    /// Builds the sample record from weights `w` over the reordered corners and the UV point
+    /// `uv` sampled.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn sample(
         &self,
         x: u32,
@@ -334,7 +370,7 @@ impl<'a> Rasterizer<'a> {
         t: u32,
         tri: &RasterTri,
         w: [f64; 3],
-        q: [f64; 2],
+        uv: Vec2,
         inside: bool,
     ) -> TexelSample {
         let w = w.map(|v| v as f32);
@@ -356,7 +392,6 @@ impl<'a> Rasterizer<'a> {
             }
             None => geometric_normal,
         };
-        let uv = Vec2::new((q[0] / self.width as f64) as f32, (q[1] / self.height as f64) as f32);
         TexelSample {
             x,
             y,
@@ -463,7 +498,7 @@ impl EdgeEquations {
 /// Barycentric weights from the three edge values `[e(b, c), e(c, a), e(a, b)]` of a point
 /// inside the (reordered, unrounded) corners (clamped to be non-negative against floating-point
 /// error, and renormalised).
-#[inline]
+#[inline(always)]
 fn weights(e: [f64; 3]) -> [f64; 3] {
     let w = e.map(|v| v.max(0.0));
     let sum = w[0] + w[1] + w[2];
@@ -494,6 +529,21 @@ fn overlaps_texel(tri: &RasterTri, x: u32, y: u32) -> bool {
         edge(u, v, [px, py]) > 0
     };
     test(a, b) && test(b, c) && test(c, a)
+}
+
+/// The weights [`nearest_point`] gives a point `pf` inside a thick triangle (the point itself
+/// is the nearest), or `None` when `pf` is outside or the triangle is a sliver: the same
+/// operations as there, inlined for the common case of an interior sample.
+#[inline(always)]
+fn inside_weights(tri: &RasterTri, pf: [f64; 2]) -> Option<[f64; 3]> {
+    let [a, b, c] = tri.f;
+    let e = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (pf[1] - u[1]) - (v[1] - u[1]) * (pf[0] - u[0]);
+    let (e_ab, e_bc, e_ca) = (e(a, b), e(b, c), e(c, a));
+    if tri.thick && e_ab >= 0.0 && e_bc >= 0.0 && e_ca >= 0.0 {
+        Some(weights([e_bc, e_ca, e_ab]))
+    } else {
+        None
+    }
 }
 
 /// The point of the (unrounded) triangle nearest the point `pf` (texel units): weights over the

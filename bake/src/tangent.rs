@@ -195,6 +195,7 @@ pub struct TangentFrame {
 
 impl TangentFrame {
     /// The frame from an interpolated tangent (xyz + interpolated sign in w) and normal.
+    #[inline(always)]
     pub fn new(tangent: Vec4, normal: Vec3) -> TangentFrame {
         let t = tangent.truncate();
         let sign = if tangent.w < 0.0 { -1.0 } else { 1.0 };
@@ -203,6 +204,7 @@ impl TangentFrame {
 
     /// The frame of `mesh` at barycentric coordinates `bary` (weights of the triangle's corners
     /// 0, 1, 2) of triangle `tri`. The mesh must have normals and tangents.
+    #[inline(always)]
     pub fn at(mesh: &Mesh, tri: usize, bary: Vec3) -> TangentFrame {
         let [i0, i1, i2] = mesh.indices[tri].map(|i| i as usize);
         let normals = mesh.normals.as_deref().expect("TangentFrame::at needs normals");
@@ -227,6 +229,7 @@ impl TangentFrame {
 
     /// Tangent-space unit vector whose MikkTSpace decoding is the direction of `world`
     /// (`normalize([T B N]⁻¹ · world)`), or `None` when the frame is degenerate or `world` zero.
+    #[inline(always)]
     pub fn encode(&self, world: Vec3) -> Option<Vec3> {
         // `is_degenerate` and `matrix().inverse()` written out once per texel: the cofactors
         // give the determinant and the inverse's rows, so it is computed once, not twice (the

@@ -274,6 +274,37 @@ pub(super) fn occluded_bundle<L: Lanes>(
     hits
 }
 
+/// [`closest`] on a stack of its own, with no closure in between: everything here is inlined
+/// into the caller, so it is compiled with the caller's target features (a closure would be a
+/// function of its own, compiled without them, and the AVX2 lanes would then run out of line).
+/// `wide` selects the AVX2 lanes; it must only be `true` on a CPU with AVX2.
+#[inline(always)]
+pub(super) fn closest_inline(
+    bvh: &WideBvh,
+    ray: RayPre,
+    tmax: f32,
+    accept: &mut impl FnMut(u32) -> bool,
+    wide: bool,
+) -> Best {
+    let mut on_stack = [MaybeUninit::<Entry>::uninit(); INLINE_STACK];
+    let mut on_heap = Vec::new();
+    let stack: &mut [MaybeUninit<Entry>] = if bvh.stack_capacity <= INLINE_STACK {
+        &mut on_stack
+    } else {
+        on_heap.resize(bvh.stack_capacity, MaybeUninit::<Entry>::uninit());
+        &mut on_heap
+    };
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: the caller only passes `wide` on CPUs with AVX2.
+        let k = unsafe { Avx2::new(ray) };
+        return closest(bvh, &k, tmax, accept, stack);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = wide;
+    closest(bvh, &Portable(ray), tmax, accept, stack)
+}
+
 /// The best hit so far of a closest-hit query.
 #[derive(Clone, Copy)]
 pub(super) struct Best {

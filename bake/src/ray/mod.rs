@@ -257,9 +257,8 @@ unsafe fn occluded_bundle_avx2(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
 unsafe fn closest_avx2(bvh: &WideBvh, ray: RayPre, tmax: f32, accept: &mut impl FnMut(u32) -> bool) -> Best {
-    // SAFETY: the caller guarantees AVX2.
-    let k = unsafe { kernel::Avx2::new(ray) };
-    kernel::with_stack(bvh.stack_capacity, |s| kernel::closest(bvh, &k, tmax, accept, s))
+    // The caller guarantees AVX2.
+    kernel::closest_inline(bvh, ray, tmax, accept, true)
 }
 
 impl Scene {
@@ -301,6 +300,26 @@ impl Scene {
         hit_record(bvh, best, origin, dir)
     }
 
+    /// [`Scene::closest_hit_where`] written to be inlined into its caller whole (the kernel
+    /// included, no call and no closure in between), so that a per-sample loop compiled for
+    /// x86-64-v3 (like the normal baker's) runs the AVX2 kernel in line. The same answers as
+    /// [`Scene::closest_hit_where`]; called from code compiled without those features it is
+    /// correct but slow (the AVX2 lanes then become calls), so other callers should use that.
+    #[inline(always)]
+    pub(crate) fn closest_hit_inline(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        max_distance: f32,
+        mut accept: impl FnMut(u32) -> bool,
+    ) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = RayPre::new(origin, dir)?;
+        // `wide` is only set when the CPU has AVX2 and the other v3 features.
+        let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, self.wide);
+        hit_record(bvh, best, origin, dir)
+    }
+
     /// The portable kernel whatever the CPU (for tests comparing the kernels).
     #[cfg(test)]
     fn with_portable_kernel(mut self) -> Scene {
@@ -339,6 +358,7 @@ pub fn wide_kernel_available() -> bool {
 }
 
 /// The [`Hit`] of a closest-hit query's result (barycentrics from the hit lane's `U`, `V`).
+#[inline(always)]
 fn hit_record(bvh: &WideBvh, best: Best, origin: Vec3, dir: Vec3) -> Option<Hit> {
     if !best.found {
         return None;
