@@ -4,13 +4,14 @@
 //!
 //! ```sh
 //! # time one query on one thread (DIR/CASE.rays, DIR/CASE.tris as written by ao_bench --dump-rays)
-//! cargo run --release -p kiln-bake --example ray_bench -- time DIR CASE any|closest
+//! cargo run --release -p kiln-bake --example ray_bench -- time DIR CASE any|closest [sah|fast]
 //! # write bake-like ray sets for any mesh: DIR/NAME_ao.rays (AO: origin 1e-4·diag off a random
 //! # surface point, cosine-weighted about the face normal, tmax 0.1·diag) and DIR/NAME_nbake.rays
 //! # (cage: 0.01·diag out along the vertex normal, straight back in, tmax 0.02·diag)
 //! cargo run --release -p kiln-bake --example ray_bench -- gen MESH DIR NAME [RAYS]
 //! ```
-//! `time` prints one JSON line: Mrays per CPU-second of the tracing thread, the build time (ms of
+//! The optional last word of `time` picks the BVH builder (`kiln_bake::ray::BuildQuality`;
+//! default `sah`). `time` prints one JSON line: Mrays per CPU-second of the tracing thread, the build time (ms of
 //! CPU time summed over all threads, median of 3, which the kernel accounts in scheduler ticks:
 //! ±4 ms; and the least wall time of the 3; the build forks over rayon's threads, so run with
 //! `RAYON_NUM_THREADS=1` to time it on one core) and the fraction of rays that hit; it writes kiln's answers to
@@ -18,7 +19,7 @@
 
 use glam::Vec3;
 use kiln_bake::io::mesh::read_mesh;
-use kiln_bake::ray::Scene;
+use kiln_bake::ray::{BuildQuality, Scene};
 use kiln_bake::Mesh;
 use std::path::Path;
 use std::time::Instant;
@@ -40,19 +41,28 @@ fn write_floats(path: &Path, v: &[f32]) {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("time") if args.len() == 4 => time(Path::new(&args[1]), &args[2], &args[3]),
+        Some("time") if args.len() == 4 || args.len() == 5 => {
+            let quality = match args.get(4).map(String::as_str) {
+                None | Some("sah") => BuildQuality::Sah,
+                Some("fast") => BuildQuality::Fast,
+                Some(q) => panic!("unknown build quality {q} (sah or fast)"),
+            };
+            time(Path::new(&args[1]), &args[2], &args[3], quality)
+        }
         Some("gen") if args.len() >= 4 => {
             let n = args.get(4).map(|v| v.parse().expect("RAYS")).unwrap_or(2_000_000);
             generate(Path::new(&args[1]), Path::new(&args[2]), &args[3], n)
         }
         _ => {
-            eprintln!("usage: ray_bench time DIR CASE any|closest | ray_bench gen MESH DIR NAME [RAYS]");
+            eprintln!(
+                "usage: ray_bench time DIR CASE any|closest [sah|fast] | ray_bench gen MESH DIR NAME [RAYS]"
+            );
             std::process::exit(2);
         }
     }
 }
 
-fn time(dir: &Path, case: &str, query: &str) {
+fn time(dir: &Path, case: &str, query: &str, quality: BuildQuality) {
     let t = floats(&dir.join(format!("{case}.tris")));
     let positions: Vec<Vec3> = t.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
     let indices = (0..positions.len() as u32 / 3).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
@@ -61,7 +71,7 @@ fn time(dir: &Path, case: &str, query: &str) {
     let mut scene = None;
     for _ in 0..3 {
         let (c0, t0) = (threads_cpu_seconds(), Instant::now());
-        scene = Some(Scene::new(&[&mesh]));
+        scene = Some(Scene::with_quality(&[&mesh], quality));
         walls.push(t0.elapsed().as_secs_f64() * 1e3);
         builds.push((threads_cpu_seconds() - c0) * 1e3);
     }

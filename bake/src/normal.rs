@@ -48,7 +48,7 @@ use crate::error::{Error, Result};
 use crate::image::{ColorSpace, Image};
 use crate::mesh::Mesh;
 use crate::raster::{Rasterizer, TexelSample};
-use crate::ray::{Hit, Scene};
+use crate::ray::{BuildQuality, Hit, Scene};
 use crate::tangent::{generate_tangents, TangentFrame, TangentReport};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -613,8 +613,12 @@ pub fn bake_normal_map(
         return Err(Error::Invalid("the ray window is empty (max-front + max-back = 0)".into()));
     }
 
-    // BVHs.
+    // BVHs: at most one ray per sample of each texel, so with few rays per high triangle the
+    // cheaper Morton build pays (`BuildQuality::for_workload`; either tree gives the same hits).
     let t1 = Instant::now();
+    let rays = opts.width as u64 * opts.height as u64 * opts.samples_per_texel as u64;
+    let scene =
+        |m: &Mesh| Scene::with_quality(&[m], BuildQuality::for_workload(rays, m.indices.len() as u64));
     let high_face_normals: Vec<Vec3> = (0..high.indices.len())
         .into_par_iter()
         .with_min_len(4096)
@@ -633,7 +637,7 @@ pub fn bake_normal_map(
         let names: Vec<&str> = by_name.keys().copied().collect();
         let groups: Vec<HighGroup> = by_name
             .values()
-            .map(|tris| HighGroup { scene: Scene::new(&[&sub_mesh(high, tris)]), ids: Some(tris.clone()) })
+            .map(|tris| HighGroup { scene: scene(&sub_mesh(high, tris)), ids: Some(tris.clone()) })
             .collect();
         let mut low_group = vec![u32::MAX; low.indices.len()];
         for r in &low.ranges {
@@ -648,7 +652,7 @@ pub fn bake_normal_map(
         }
         (groups, Some(low_group))
     } else {
-        (vec![HighGroup { scene: Scene::new(&[high]), ids: None }], None)
+        (vec![HighGroup { scene: scene(high), ids: None }], None)
     };
     stats.seconds.bvh = t1.elapsed().as_secs_f64();
 

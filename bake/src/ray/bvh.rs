@@ -6,7 +6,8 @@
 //! at once; leaves are runs of [`Packet`]s, four triangles each, stored structure-of-arrays with
 //! precomputed edges and normal so four triangles are tested at once.
 //!
-//! Build: a binary BVH by binned SAH ([`super::sah`], leaves of at most four triangles) is
+//! Build: a binary BVH by binned SAH ([`super::sah`]) or from Morton codes ([`super::morton`];
+//! [`super::BuildQuality`] picks), leaves of at most four triangles, is
 //! collapsed top-down into 8-wide nodes by repeatedly opening the child with the largest surface
 //! area (Wald et al. 2008); any subtree of at most four triangles becomes one leaf packet. The
 //! packets (one per BVH2 leaf) are made up front in parallel, in BVH2 node order. (The
@@ -17,6 +18,7 @@
 //! can never be hit.
 
 use super::sah::Bvh2;
+use super::BuildQuality;
 use glam::Vec3;
 use glam::Vec3A;
 
@@ -111,12 +113,16 @@ struct Bounds {
 
 impl WideBvh {
     /// Builds the BVH over the triangles `tris` (which must all pass [`Prepared::new`]), whose
-    /// global ids are `ids`; `None` when there are none.
-    pub fn build(tris: &[[Vec3A; 3]], ids: &[u32]) -> Option<WideBvh> {
+    /// global ids are `ids`, with the binary builder `quality` names; `None` when there are none.
+    pub fn build(tris: &[[Vec3A; 3]], ids: &[u32], quality: BuildQuality) -> Option<WideBvh> {
         if tris.is_empty() {
             return None;
         }
-        let bvh2 = super::sah::build(tris);
+        let (refs, bounds, cbounds) = super::sah::primitive_boxes(tris);
+        let bvh2 = match quality {
+            BuildQuality::Sah => super::sah::build_from(refs, bounds, cbounds),
+            BuildQuality::Fast => super::morton::build(&refs, bounds, cbounds),
+        };
         let counts = subtree_counts(&bvh2);
         let bounds = |n: usize| {
             let a = &bvh2.nodes[n];

@@ -8,7 +8,8 @@
 //! four-triangle packets with precomputed edges tested at once, an any-hit that returns on the
 //! first hit, and a closest hit that shrinks the ray as it finds hits, visits nearer children
 //! first and drops stack entries behind the best hit ([`bvh`] for the layout and the collapse,
-//! [`sah`] for the binned-SAH binary BVH it is collapsed from, [`kernel`] for the traversal). Triangles are intersected on both sides (Möller & Trumbore 1997), so back faces
+//! [`sah`] and [`morton`] for the binary BVHs it is collapsed from, a binned-SAH one or a
+//! cheaper Morton-code one ([`BuildQuality`]), [`kernel`] for the traversal). Triangles are intersected on both sides (Möller & Trumbore 1997), so back faces
 //! occlude like front faces, as in Cycles.
 //!
 //! Conventions and units:
@@ -47,6 +48,7 @@
 
 mod bvh;
 mod kernel;
+mod morton;
 mod sah;
 #[cfg(test)]
 mod tests;
@@ -83,10 +85,45 @@ pub struct Scene {
     wide: bool,
 }
 
+/// Which binary BVH the wide BVH is collapsed from: build time against traversal speed.
+///
+/// The choice changes only speed: every query returns the same hit on either tree (closest-hit
+/// ties go to the lower triangle id whatever the traversal order).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BuildQuality {
+    /// Binned surface-area heuristic ([`sah`]): the faster traversal, for many rays per
+    /// triangle (the default).
+    #[default]
+    Sah,
+    /// Morton codes ([`morton`], a linear BVH): a several times cheaper build whose traversal
+    /// is somewhat slower, for few rays per triangle (e.g. a 512² normal map of a dense mesh).
+    Fast,
+}
+
+impl BuildQuality {
+    /// Rays per triangle below which [`BuildQuality::Fast`] pays: its build saves more time
+    /// than its slower traversal costs (see BENCHMARKS.md, "Normal maps").
+    pub const FAST_BELOW_RAYS_PER_TRIANGLE: u64 = 8;
+
+    /// The quality for a scene of `triangles` that will answer about `rays` queries.
+    pub fn for_workload(rays: u64, triangles: u64) -> BuildQuality {
+        if rays < triangles.saturating_mul(Self::FAST_BELOW_RAYS_PER_TRIANGLE) {
+            BuildQuality::Fast
+        } else {
+            BuildQuality::Sah
+        }
+    }
+}
+
 impl Scene {
     /// Builds one BVH over the triangles of `meshes` (in world space). Degenerate triangles are
     /// kept in the numbering (they never report a hit), so triangle ids stay those of the meshes.
     pub fn new(meshes: &[&Mesh]) -> Scene {
+        Scene::with_quality(meshes, BuildQuality::Sah)
+    }
+
+    /// [`Scene::new`] with the BVH builder `quality` (see [`BuildQuality::for_workload`]).
+    pub fn with_quality(meshes: &[&Mesh], quality: BuildQuality) -> Scene {
         let mut bounds = crate::mesh::Aabb::EMPTY;
         let mut offsets = Vec::with_capacity(meshes.len() + 1);
         let mut total = 0u32;
@@ -128,7 +165,7 @@ impl Scene {
                 }
             }
         }
-        Scene { bvh: WideBvh::build(&tris, &ids), offsets, diagonal, wide: wide_kernel_available() }
+        Scene { bvh: WideBvh::build(&tris, &ids, quality), offsets, diagonal, wide: wide_kernel_available() }
     }
 
     /// Total number of triangles over all meshes.

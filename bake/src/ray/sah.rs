@@ -43,21 +43,22 @@ pub(super) struct Bvh2 {
     pub prims: Vec<u32>,
 }
 
+/// An axis-aligned box (of a primitive, a node or a set of doubled centroids).
 #[derive(Clone, Copy)]
-struct Box3 {
-    min: Vec3A,
-    max: Vec3A,
+pub(super) struct Box3 {
+    pub min: Vec3A,
+    pub max: Vec3A,
 }
 
 impl Box3 {
-    const EMPTY: Box3 = Box3 { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY) };
+    pub const EMPTY: Box3 = Box3 { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY) };
     #[inline(always)]
-    fn grow(&mut self, b: &Box3) {
+    pub fn grow(&mut self, b: &Box3) {
         self.min = self.min.min(b.min);
         self.max = self.max.max(b.max);
     }
     #[inline(always)]
-    fn grow_point(&mut self, p: Vec3A) {
+    pub fn grow_point(&mut self, p: Vec3A) {
         self.min = self.min.min(p);
         self.max = self.max.max(p);
     }
@@ -68,18 +69,24 @@ impl Box3 {
     }
     /// Twice the box's centroid (`min + max`): what the bins are laid over.
     #[inline(always)]
-    fn centroid2(&self) -> Vec3A {
+    pub fn centroid2(&self) -> Vec3A {
         self.min + self.max
     }
 }
 
 /// Builds the tree over the triangles `tris` (corner triples; at least one).
+#[cfg(test)]
 pub(super) fn build(tris: &[[Vec3A; 3]]) -> Bvh2 {
+    let (refs, bounds, cbounds) = primitive_boxes(tris);
+    build_from(refs, bounds, cbounds)
+}
+
+/// The boxes of the triangles `tris`, the bounds of those boxes and the bounds of their doubled
+/// centroids: what both builders (this one and [`super::morton`]) start from. Computed in fixed
+/// chunks (in parallel) folded in chunk order: the same bounds on any thread count.
+pub(super) fn primitive_boxes(tris: &[[Vec3A; 3]]) -> (Vec<Box3>, Box3, Box3) {
     use rayon::prelude::*;
-    // Primitive boxes with their ids alongside, moved between two buffers as ranges are split.
     let tri_box = |t: &[Vec3A; 3]| Box3 { min: t[0].min(t[1]).min(t[2]), max: t[0].max(t[1]).max(t[2]) };
-    // The boxes, and the bounds of boxes and doubled centroids, in fixed chunks (in parallel)
-    // folded in chunk order: the same bounds on any thread count.
     let mut refs = vec![Box3::EMPTY; tris.len()];
     let chunk_bounds = |(out, tris): (&mut [Box3], &[[Vec3A; 3]])| {
         let (mut b, mut c) = (Box3::EMPTY, Box3::EMPTY);
@@ -95,15 +102,23 @@ pub(super) fn build(tris: &[[Vec3A; 3]]) -> Bvh2 {
     } else {
         vec![chunk_bounds((&mut refs, tris))]
     };
-    let mut prims: Vec<u32> = (0..tris.len() as u32).collect();
     let (mut bounds, mut cbounds) = (Box3::EMPTY, Box3::EMPTY);
     for (b, c) in &per_chunk {
         bounds.grow(b);
         cbounds.grow(c);
     }
-    let mut refs_b = vec![Box3::EMPTY; tris.len()];
-    let mut prims_b = vec![0u32; tris.len()];
-    let mut nodes = Vec::with_capacity(2 * tris.len() / LEAF_SIZE + 1);
+    (refs, bounds, cbounds)
+}
+
+/// Builds the tree over primitives with boxes `refs` (at least one; primitive `i` has box
+/// `refs[i]`), whose boxes are bounded by `bounds` and doubled centroids by `cbounds`.
+pub(super) fn build_from(mut refs: Vec<Box3>, bounds: Box3, cbounds: Box3) -> Bvh2 {
+    // Primitive boxes with their ids alongside, moved between two buffers as ranges are split.
+    let n = refs.len();
+    let mut prims: Vec<u32> = (0..n as u32).collect();
+    let mut refs_b = vec![Box3::EMPTY; n];
+    let mut prims_b = vec![0u32; n];
+    let mut nodes = Vec::with_capacity(2 * n / LEAF_SIZE + 1);
     nodes.push(Bvh2Node { min: bounds.min, max: bounds.max, first: 0, count: 0 });
     let range = Range { refs: [&mut refs, &mut refs_b], prims: [&mut prims, &mut prims_b], offset: 0 };
     subtree(range, false, cbounds, 0, &mut nodes, 0);
@@ -482,11 +497,11 @@ impl Binner {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// A deterministic soup of `n` small triangles clustered unevenly in a box.
-    fn soup(n: usize) -> Vec<[Vec3A; 3]> {
+    pub(in crate::ray) fn soup(n: usize) -> Vec<[Vec3A; 3]> {
         let mut s = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
             s ^= s << 13;
@@ -503,7 +518,7 @@ mod tests {
     }
 
     /// Every primitive in exactly one leaf of at most LEAF_SIZE, every box holding its children's.
-    fn check_valid(t: &Bvh2, tris: &[[Vec3A; 3]]) {
+    pub(in crate::ray) fn check_valid(t: &Bvh2, tris: &[[Vec3A; 3]]) {
         let mut seen = vec![false; tris.len()];
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {

@@ -120,15 +120,28 @@ fn check(scenes: &[&Scene; 2], tris: &[Option<Prepared>], o: Vec3, d: Vec3, tmax
 }
 
 fn scene_pair(meshes: &[&Mesh]) -> (Scene, Scene) {
-    (Scene::new(meshes), Scene::new(meshes).with_portable_kernel())
+    scene_pair_with(meshes, BuildQuality::Sah)
 }
+
+/// The two kernels on a BVH from the builder `quality`.
+fn scene_pair_with(meshes: &[&Mesh], quality: BuildQuality) -> (Scene, Scene) {
+    (Scene::with_quality(meshes, quality), Scene::with_quality(meshes, quality).with_portable_kernel())
+}
+
+const QUALITIES: [BuildQuality; 2] = [BuildQuality::Sah, BuildQuality::Fast];
 
 #[test]
 fn random_soups_agree_with_brute_force() {
+    for quality in QUALITIES {
+        random_soups_agree_with_brute_force_on(quality);
+    }
+}
+
+fn random_soups_agree_with_brute_force_on(quality: BuildQuality) {
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-    for (n, rays) in [(1usize, 200), (3, 200), (5, 300), (40, 500), (600, 1500)] {
+    for (n, rays) in [(1usize, 200), (3, 200), (5, 300), (40, 500), (600, 1500), (5000, 1500)] {
         let mesh = soup(&mut rng, n);
-        let (a, b) = scene_pair(&[&mesh]);
+        let (a, b) = scene_pair_with(&[&mesh], quality);
         let tris = all_triangles(&[&mesh]);
         let mut hits = 0;
         for k in 0..rays {
@@ -149,15 +162,21 @@ fn random_soups_agree_with_brute_force() {
         }
         assert!(
             hits > 0 && hits < rays,
-            "{n} triangles: {hits} of {rays} rays hit (test not discriminating)"
+            "{quality:?}, {n} triangles: {hits} of {rays} rays hit (test not discriminating)"
         );
     }
 }
 
 #[test]
 fn rays_through_shared_edges_and_vertices_of_a_grid() {
+    for quality in QUALITIES {
+        rays_through_shared_edges_and_vertices_of_a_grid_on(quality);
+    }
+}
+
+fn rays_through_shared_edges_and_vertices_of_a_grid_on(quality: BuildQuality) {
     let mesh = grid(8, 0.0);
-    let (a, b) = scene_pair(&[&mesh]);
+    let (a, b) = scene_pair_with(&[&mesh], quality);
     let tris = all_triangles(&[&mesh]);
     let mut rng = Rng(7);
     let mut hits = 0;
@@ -272,8 +291,11 @@ fn empty_and_degenerate_scenes_never_hit() {
         indices: vec![[0, 1, 2], [0, 0, 4], [0, 3, 4]],
         ranges: vec![],
     };
-    for meshes in [vec![], vec![&empty], vec![&degenerate], vec![&empty, &degenerate]] {
-        let s = Scene::new(&meshes);
+    for (meshes, quality) in [vec![], vec![&empty], vec![&degenerate], vec![&empty, &degenerate]]
+        .into_iter()
+        .flat_map(|m| QUALITIES.map(|q| (m.clone(), q)))
+    {
+        let s = Scene::with_quality(&meshes, quality);
         for d in [Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::Y] {
             for o in [Vec3::new(0.1, 0.1, 1.0), Vec3::new(0.5, 0.0, -1.0), Vec3::new(-1.0, 0.0, 0.0)] {
                 assert!(!s.occluded(o, d, f32::INFINITY, u32::MAX));
@@ -415,4 +437,15 @@ fn bundles_match_single_queries_on_both_kernels() {
     let all = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0; BUNDLE], [1.0; BUNDLE]];
     assert_eq!(a.occluded_bundle(Vec3::new(f32::INFINITY, 0.0, 0.0), &all, BUNDLE, 9.0, u32::MAX), 0);
     assert_eq!(Scene::new(&[]).occluded_bundle(Vec3::ZERO, &all, BUNDLE, 9.0, u32::MAX), 0);
+}
+
+#[test]
+fn build_quality_follows_rays_per_triangle() {
+    let k = BuildQuality::FAST_BELOW_RAYS_PER_TRIANGLE;
+    // bumpyplane_high at 512², 1 spp: 2 rays per triangle.
+    assert_eq!(BuildQuality::for_workload(512 * 512, 131_072), BuildQuality::Fast);
+    assert_eq!(BuildQuality::for_workload(k * 1000 - 1, 1000), BuildQuality::Fast);
+    assert_eq!(BuildQuality::for_workload(k * 1000, 1000), BuildQuality::Sah);
+    assert_eq!(BuildQuality::for_workload(0, 0), BuildQuality::Sah);
+    assert_eq!(BuildQuality::for_workload(u64::MAX, u64::MAX), BuildQuality::Sah);
 }
