@@ -52,11 +52,12 @@ fn normal_quality_meets_psnr_floors_on_fixtures() {
         // 41.42 since BC1/BC3 `normal` is the 8-lane kernel (the floor was 41.7 for the scalar one).
         ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.3),
         ("logo.png", TextureFormat::Bc3, &[3], 60.0),
-        // BC4/BC5 normal is min/max + least-squares endpoints (bc4_rows, some 500x the speed of
-        // the earlier search; floors were 45.8 / 39.7 / 46.5): brick 45.66, gravel 39.32, chelsea 46.08.
-        ("brick.png", TextureFormat::Bc4, &[0], 45.55),
-        ("gravel.png", TextureFormat::Bc4, &[0], 39.2),
-        ("chelsea.png", TextureFormat::Bc5, &[0, 1], 45.95),
+        // BC4/BC5 normal is the inset min/max (bc4_rows::Fit::Inset, session 6; the least-squares
+        // refit before it measured brick 45.66, gravel 39.32, chelsea 46.08, floors 45.55 / 39.2 /
+        // 45.95): brick 45.56, gravel 39.11, chelsea 45.90.
+        ("brick.png", TextureFormat::Bc4, &[0], 45.45),
+        ("gravel.png", TextureFormat::Bc4, &[0], 39.0),
+        ("chelsea.png", TextureFormat::Bc5, &[0, 1], 45.8),
         ("ihc.png", TextureFormat::Bc7, &[0, 1, 2], 44.6),
         ("horse.png", TextureFormat::Bc7, &[0, 1, 2], 58.8), // 59.18; 55.10 before the partition ranking fix
     ];

@@ -18,14 +18,14 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
 }
 
 use super::bc1::{encode_color, ColorMode};
-use super::bc4::encode_channel;
+use super::bc4::encode_alpha;
 use super::Quality;
 
 /// Encodes one BC3 block from 16 RGBA8 texels: alpha as a BC4 block, colour as a 4-colour
 /// BC1 block (`c0 > c1` whenever the endpoints differ, so 8-bit decoders that wrongly apply
 /// the 3-colour rule to BC3 still decode it right).
 pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
-    let alpha = encode_channel(&px.map(|p| p[3]), quality);
+    let alpha = encode_alpha(&px.map(|p| p[3]), quality);
     let color = encode_color(px, ColorMode { four_only: true, alpha_cutoff: None }, quality);
     let mut out = [0u8; 16];
     out[..8].copy_from_slice(&alpha);
@@ -35,19 +35,14 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
 
 /// Encodes block row `by` of an RGBA8 level (`width × height`) into `out` (16 bytes per
 /// block), the same bytes as [`encode_block`] block by block: for `fast` and `normal`, alpha
-/// by the BC4 row encoder ([`super::bc4_rows`], which [`encode_channel`] matches) and colour
+/// by the BC4 row encoder ([`super::bc4_rows`], which [`encode_alpha`] matches) and colour
 /// eight blocks at a time ([`super::color8`]); `best` per block.
 pub fn encode_row(rgba: &[u8], width: usize, height: usize, by: usize, quality: Quality, out: &mut [u8]) {
-    use super::bc4_rows::Fit;
-    let fit = match quality {
-        Quality::Fast => Fit::MinMax,
-        Quality::Normal => Fit::Refit,
-        Quality::Best => {
-            for (bx, dst) in out.chunks_exact_mut(16).enumerate() {
-                dst.copy_from_slice(&encode_block(&super::gather(rgba, width, height, bx, by), quality));
-            }
-            return;
+    let Some(fit) = super::bc4::alpha_fit(quality) else {
+        for (bx, dst) in out.chunks_exact_mut(16).enumerate() {
+            dst.copy_from_slice(&encode_block(&super::gather(rgba, width, height, bx, by), quality));
         }
+        return;
     };
     super::bc4_rows::encode_row(rgba, width, height, by, 3, fit, out, 16, 0);
     let mode = ColorMode { four_only: true, alpha_cutoff: None };

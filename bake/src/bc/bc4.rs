@@ -20,13 +20,33 @@ use super::bc4_rows::{encode_values, Fit};
 use super::Quality;
 use crate::texture::TextureFormat;
 
-/// The [`super::bc4_rows`] encoder of a quality level: `fast` and `normal` (`best` has the
-/// searches below).
+/// The [`super::bc4_rows`] encoder of a quality level for BC4 and BC5: `fast` min/max,
+/// `normal` the inset min/max ([`Fit::Inset`]; `best` has the searches below).
 fn fit_of(quality: Quality) -> Option<Fit> {
+    match quality {
+        Quality::Fast => Some(Fit::MinMax),
+        Quality::Normal => Some(Fit::Inset),
+        Quality::Best => None,
+    }
+}
+
+/// BC3's alpha at `fast` and `normal`: min/max, and min/max with one least-squares refit
+/// ([`Fit::Refit`], which keeps more of the near-lossless alpha of mostly flat blocks than
+/// the inset); `best` as [`encode_channel`].
+pub(crate) fn alpha_fit(quality: Quality) -> Option<Fit> {
     match quality {
         Quality::Fast => Some(Fit::MinMax),
         Quality::Normal => Some(Fit::Refit),
         Quality::Best => None,
+    }
+}
+
+/// Encodes BC3's alpha block: [`encode_channel`] with [`alpha_fit`]'s encoder at `fast` and
+/// `normal`.
+pub fn encode_alpha(v: &[u8; 16], quality: Quality) -> [u8; 8] {
+    match alpha_fit(quality) {
+        Some(fit) => encode_values(v, fit),
+        None => encode_channel(v, quality),
     }
 }
 
@@ -152,9 +172,10 @@ fn indices8(pos: &[u8; 16]) -> [u8; 16] {
     })
 }
 
-/// Encodes 16 values (row-major texels of a block) as a BC4-style block.
+/// Encodes 16 values (row-major texels of a block) as a BC4 block (a BC5 channel).
 ///
-/// Both modes are searched: the 8-entry mode over endpoint pairs around the value range
+/// `fast` and `normal` are the row encoder's algorithms ([`super::bc4_rows`], the same bytes).
+/// `best`: both modes are searched: the 8-entry mode over endpoint pairs around the value range
 /// (fast: the range itself refined once by least squares; normal: two least-squares rounds
 /// and a ±1 window; best: every pair within an inset window whose size grows with the
 /// range), and the 6-entry mode with explicit 0 and 255 (over the range of the values not

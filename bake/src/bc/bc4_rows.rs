@@ -16,17 +16,25 @@
 //!    the positions are kept (for them the new endpoints are optimal, so the error only
 //!    shrinks, up to the rounding of the endpoints).
 //!
+//! [`Fit::Inset`] instead moves both ends inwards before step 2: `lo + d`, `hi − d` with
+//! `d = (hi − lo) >> 5` (`d < r/2`, so the range stays non-empty), the values clamped to that
+//! range; a block whose positions are then all 0 or 7 (every value nearest an end, e.g. a
+//! two-value block) keeps `lo`, `hi`, so two-value blocks stay exact.
+//!
 //! Step 1–2 alone is what ISPC's and libsquish's BC4 encoders do (the same PSNR); the refit
-//! adds 0.6–0.9 dB on the fixture images (BENCHMARKS.md; taking the positions again after it
-//! would add ~0.15 dB more for about a third more time). Two-value blocks stay exact (their
-//! min/max are the values and the refit reproduces them), as do constant blocks.
+//! adds 0.5–0.85 dB on the fixture images, the inset 0.2–0.63 dB for about a quarter of the
+//! refit's time (BENCHMARKS.md; BC4/BC5 `normal` is the inset, BC3's alpha keeps the refit;
+//! taking the positions again after the refit would add ~0.15 dB more for about a third more
+//! time). Two-value blocks stay exact (their min/max are the values and the refit reproduces
+//! them), as do constant blocks.
 //!
 //! [`encode_row`] encodes a whole block row on CPUs with AVX2: two blocks per 256-bit register
 //! (each 128-bit lane holds one block's 16 values as bytes), four registers (8 blocks, 32 texel
 //! columns) per step, the channel gathered by byte shuffles directly from the four image rows;
 //! the minimum and maximum by lane-wise reductions, the positions by a binary search over the
 //! thresholds (broadcast per lane by byte shuffles), the refit's sums by `psadbw`/`pmaddubsw`
-//! and its 2×2 solve for all 8 blocks in one register. Only pairs reaching past the right edge
+//! and its 2×2 solve for all 8 blocks in one register; the inset's test for blocks with no
+//! inner position is one `pmovmskb` per register and a (rarely taken) branch per step. Only pairs reaching past the right edge
 //! go through a small buffer that replicates the last column as `gather` does; rows past the
 //! bottom repeat the last row. Other CPUs run [`encode_row_portable`] (the same bytes).
 
@@ -37,6 +45,10 @@ pub enum Fit {
     MinMax,
     /// Minimum and maximum, then one least-squares refit for the positions they give.
     Refit,
+    /// Minimum and maximum moved inwards by `(max − min) >> 5` each, the values clamped to
+    /// that range; kept at the minimum and maximum when every value then lies at one of the
+    /// two ends (so two-value blocks stay exact).
+    Inset,
 }
 
 /// The index of position `p` (0 = `lo` … 7 = `hi`) in the 8-entry mode with `a0 = hi`,
@@ -90,6 +102,13 @@ fn refit(v: &[u8; 16], p: &[u8; 16]) -> Option<(u8, u8)> {
     (lo < hi).then_some((lo as u8, hi as u8))
 }
 
+/// The inset of [`Fit::Inset`]: the endpoints `lo + d`, `hi − d` for `d = (hi − lo) >> 5`.
+#[inline]
+fn inset(lo: u8, hi: u8) -> (u8, u8) {
+    let d = (hi - lo) >> 5;
+    (lo + d, hi - d)
+}
+
 /// The block `a0 = hi`, `a1 = lo` with the indices of positions `p`.
 #[inline]
 fn block(lo: u8, hi: u8, p: &[u8; 16]) -> [u8; 8] {
@@ -105,13 +124,24 @@ fn block(lo: u8, hi: u8, p: &[u8; 16]) -> [u8; 8] {
 /// portable code, bit-identical to the AVX2 kernel.
 pub fn encode_values(v: &[u8; 16], fit: Fit) -> [u8; 8] {
     let (mut lo, mut hi) = v.iter().fold((255u8, 0u8), |(a, b), &x| (a.min(x), b.max(x)));
-    let p = positions(v, lo, hi);
-    if fit == Fit::Refit {
-        if let Some((l, h)) = refit(v, &p) {
-            (lo, hi) = (l, h);
+    match fit {
+        Fit::MinMax => block(lo, hi, &positions(v, lo, hi)),
+        Fit::Refit => {
+            let p = positions(v, lo, hi);
+            if let Some((l, h)) = refit(v, &p) {
+                (lo, hi) = (l, h);
+            }
+            block(lo, hi, &p)
+        }
+        Fit::Inset => {
+            let (l, h) = inset(lo, hi);
+            let p = positions(v, l, h);
+            if p.iter().any(|&p| p != 0 && p != 7) {
+                (lo, hi) = (l, h);
+            }
+            block(lo, hi, &p)
         }
     }
-    block(lo, hi, &p)
 }
 
 /// Encodes block row `by` of channel `channel` (0 = R, 1 = G, 2 = B, 3 = A) of an RGBA8 level
@@ -136,7 +166,19 @@ pub fn encode_row(
     #[cfg(target_arch = "x86_64")]
     if crate::mip::resample::wide_kernel_available() {
         // SAFETY: the CPU has AVX2 (checked above); the slices were checked by the asserts.
-        unsafe { avx2::encode_row(rgba, w, h, by, channel, fit == Fit::Refit, out, stride, offset) };
+        unsafe {
+            match fit {
+                Fit::MinMax => {
+                    avx2::encode_row::<{ avx2::MINMAX }>(rgba, w, h, by, channel, out, stride, offset)
+                }
+                Fit::Refit => {
+                    avx2::encode_row::<{ avx2::REFIT }>(rgba, w, h, by, channel, out, stride, offset)
+                }
+                Fit::Inset => {
+                    avx2::encode_row::<{ avx2::INSET }>(rgba, w, h, by, channel, out, stride, offset)
+                }
+            }
+        }
         return;
     }
     encode_row_portable(rgba, w, h, by, channel, fit, out, stride, offset);
@@ -171,6 +213,12 @@ mod avx2 {
     use super::INDEX_OF_POSITION;
     use std::arch::x86_64::*;
 
+    /// The kernel's modes (`super::Fit` as a const parameter, so that each mode's row loop is
+    /// compiled on its own).
+    pub(super) const MINMAX: u8 = 0;
+    pub(super) const REFIT: u8 = 1;
+    pub(super) const INSET: u8 = 2;
+
     /// Per lane of two registers `a`, `b`: the minimum and the maximum of its 16 bytes, each
     /// broadcast to all 16 bytes (`(lo_a, hi_a, lo_b, hi_b)`).
     #[inline]
@@ -203,10 +251,39 @@ mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn positions(v: __m256i, lo: __m256i, hi: __m256i) -> __m256i {
+        let u = _mm256_xor_si256(_mm256_sub_epi8(v, lo), _mm256_set1_epi8(-128));
+        positions_of(u, _mm256_sub_epi8(hi, lo))
+    }
+
+    /// [`Fit::Inset`](super::Fit::Inset) of one register, `lo`, `hi` broadcast per lane: the
+    /// positions of the values clamped to `lo + d ..= hi − d` (`d = (hi − lo) >> 5`), `d`
+    /// (broadcast), and the bit mask of the positions strictly inside (bits 0..16: lane 0,
+    /// 16..32: lane 1; a block without one keeps `lo`, `hi`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn inset(v: __m256i, lo: __m256i, hi: __m256i) -> (__m256i, __m256i, u32) {
+        let r = _mm256_sub_epi8(hi, lo);
+        // r >> 5 per byte: the word shift brings in bits of the neighbouring byte, masked off.
+        let d = _mm256_and_si256(_mm256_srli_epi16::<5>(r), _mm256_set1_epi8(7));
+        let r_in = _mm256_sub_epi8(r, _mm256_add_epi8(d, d));
+        // min(max(x − (lo + d), 0), r − 2d): the clamped value's offset from the inset `lo`.
+        let u = _mm256_min_epu8(_mm256_subs_epu8(v, _mm256_add_epi8(lo, d)), r_in);
+        let p = positions_of(_mm256_xor_si256(u, _mm256_set1_epi8(-128)), r_in);
+        let inner = _mm256_setr_epi8(
+            0, -128, -128, -128, -128, -128, -128, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -128, -128, -128, -128,
+            -128, -128, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+        );
+        (p, d, _mm256_movemask_epi8(_mm256_shuffle_epi8(inner, p)) as u32)
+    }
+
+    /// Per byte: the position 0..=7 of `u` (the value's offset from `lo`, biased by 128 for
+    /// signed compares, `0 ≤ u − 128 ≤ r`) for the range `r` (per lane, broadcast).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn positions_of(u: __m256i, r: __m256i) -> __m256i {
         let bias = _mm256_set1_epi8(-128);
-        let u = _mm256_xor_si256(_mm256_sub_epi8(v, lo), bias);
         // c_j = ((2j − 1)·r + 13)·4682 >> 16 in words 0..7 (word 7 unused), then as bytes.
-        let r = _mm256_unpacklo_epi8(_mm256_sub_epi8(hi, lo), _mm256_setzero_si256());
+        let r = _mm256_unpacklo_epi8(r, _mm256_setzero_si256());
         let odd = _mm256_setr_epi16(1, 3, 5, 7, 9, 11, 13, 15, 1, 3, 5, 7, 9, 11, 13, 15);
         let c = _mm256_add_epi16(_mm256_mullo_epi16(r, odd), _mm256_set1_epi16(13));
         let c = _mm256_mulhi_epu16(c, _mm256_set1_epi16(4682));
@@ -336,16 +413,40 @@ mod avx2 {
     /// eight).
     #[inline]
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn encode_group(v: &[__m256i; 4], refit_endpoints: bool) -> [__m256i; 2] {
+    pub(super) unsafe fn encode_group<const MODE: u8>(v: &[__m256i; 4]) -> [__m256i; 2] {
         let zero = _mm256_setzero_si256();
         let (mut lo, mut hi, mut acc) = ([zero; 4], [zero; 4], [zero; 4]);
         for i in [0, 2] {
             (lo[i], hi[i], lo[i + 1], hi[i + 1]) = min_max2(v[i], v[i + 1]);
         }
-        for i in 0..4 {
-            acc[i] = positions(v[i], lo[i], hi[i]);
+        if MODE == INSET {
+            let mut two = 0u32;
+            for i in 0..4 {
+                let (p, d, inner) = inset(v[i], lo[i], hi[i]);
+                acc[i] = p;
+                lo[i] = _mm256_add_epi8(lo[i], d);
+                hi[i] = _mm256_sub_epi8(hi[i], d);
+                two |= ((inner as u16 == 0) as u32 | (((inner >> 16) == 0) as u32) << 1) << (2 * i);
+            }
+            // Blocks with every value at an end (rare: two-value blocks) keep the minimum and
+            // maximum (taken again).
+            if two != 0 {
+                for i in [0, 2] {
+                    let (l0, h0, l1, h1) = min_max2(v[i], v[i + 1]);
+                    for (k, l, h) in [(i, l0, h0), (i + 1, l1, h1)] {
+                        let lane = |j: u32| -((two >> (2 * k as u32 + j) & 1) as i64);
+                        let keep = _mm256_setr_epi64x(lane(0), lane(0), lane(1), lane(1));
+                        lo[k] = _mm256_blendv_epi8(lo[k], l, keep);
+                        hi[k] = _mm256_blendv_epi8(hi[k], h, keep);
+                    }
+                }
+            }
+        } else {
+            for i in 0..4 {
+                acc[i] = positions(v[i], lo[i], hi[i]);
+            }
         }
-        if refit_endpoints {
+        if MODE == REFIT {
             let mut p = [zero; 4];
             for i in 0..4 {
                 p[i] = sums(v[i], acc[i]);
@@ -411,13 +512,12 @@ mod avx2 {
     /// and pairs past the last block repeat the group's first (and are not stored).
     #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn encode_row(
+    pub(super) unsafe fn encode_row<const MODE: u8>(
         rgba: &[u8],
         w: usize,
         h: usize,
         by: usize,
         channel: usize,
-        refit_endpoints: bool,
         out: &mut [u8],
         stride: usize,
         offset: usize,
@@ -438,7 +538,7 @@ mod avx2 {
             let at = |i: usize| rows.map(|r| r.add(g * 128 + i * 32));
             let v =
                 [gather(at(0), &masks), gather(at(1), &masks), gather(at(2), &masks), gather(at(3), &masks)];
-            let r = encode_group(&v, refit_endpoints);
+            let r = encode_group::<MODE>(&v);
             store(out, stride, offset, g * 8, r[0], 4);
             store(out, stride, offset, g * 8 + 4, r[1], 4);
         }
@@ -461,7 +561,7 @@ mod avx2 {
                     v[i] = gather([0, 1, 2, 3].map(|ty| buf[ty].as_ptr()), &masks);
                 }
             }
-            let r = encode_group(&v, refit_endpoints);
+            let r = encode_group::<MODE>(&v);
             for (j, &r) in r.iter().enumerate() {
                 let bx = g * 8 + 4 * j;
                 if bx < bw {
@@ -473,7 +573,7 @@ mod avx2 {
 
     /// The kernel on arbitrary value blocks (eight at a time), for the tests.
     #[cfg(test)]
-    pub(super) fn encode_blocks(blocks: &[[u8; 16]], refit_endpoints: bool) -> Vec<[u8; 8]> {
+    pub(super) fn encode_blocks(blocks: &[[u8; 16]], fit: super::Fit) -> Vec<[u8; 8]> {
         assert!(crate::mip::resample::wide_kernel_available());
         let mut out = Vec::new();
         for group in blocks.chunks(8) {
@@ -488,7 +588,11 @@ mod avx2 {
                         _mm_loadu_si128(at(2 * i + 1).as_ptr().cast()),
                     );
                 }
-                let r = encode_group(&v, refit_endpoints);
+                let r = match fit {
+                    super::Fit::MinMax => encode_group::<MINMAX>(&v),
+                    super::Fit::Refit => encode_group::<REFIT>(&v),
+                    super::Fit::Inset => encode_group::<INSET>(&v),
+                };
                 _mm256_storeu_si256(bytes.as_mut_ptr().cast(), r[0]);
                 _mm256_storeu_si256(bytes[32..].as_mut_ptr().cast(), r[1]);
             }
@@ -575,7 +679,7 @@ mod tests {
     #[test]
     fn constant_and_two_value_blocks_are_exact() {
         for v in test_blocks().into_iter().take(5 + 14) {
-            for fit in [Fit::MinMax, Fit::Refit] {
+            for fit in [Fit::MinMax, Fit::Refit, Fit::Inset] {
                 let b = encode_values(&v, fit);
                 assert_eq!(super::super::bc4::decode_channel(&b), v, "{v:?} {fit:?}");
                 assert_eq!(exact_error(&v, &b), 0.0);
@@ -598,6 +702,35 @@ mod tests {
         assert!(worse * 10 < blocks.len(), "refit worse on {worse} of {}", blocks.len());
     }
 
+    #[test]
+    fn inset_is_better_than_min_max_on_the_whole_and_rarely_worse() {
+        // Random blocks are the inset's worst case (values spread over the whole range); on the
+        // fixture images it gains 0.2–0.63 dB (BENCHMARKS.md). Blocks of a ramp plus one
+        // outlier show what it is for.
+        let mut blocks = test_blocks();
+        for t in 0..16 {
+            for top in [120u8, 200, 255] {
+                blocks.push(std::array::from_fn(|i| if i == t { top } else { 40 + (i % 4) as u8 * 8 }));
+            }
+        }
+        let (mut e_minmax, mut e_inset, mut worse) = (0.0, 0.0, 0);
+        for v in &blocks {
+            let a = exact_error(v, &encode_values(v, Fit::MinMax));
+            let b = exact_error(v, &encode_values(v, Fit::Inset));
+            e_minmax += a;
+            e_inset += b;
+            worse += (b > a) as usize;
+        }
+        assert!(e_inset < e_minmax, "{e_inset} vs {e_minmax}");
+        assert!(worse * 2 < blocks.len(), "inset worse on {worse} of {}", blocks.len());
+        // The outlier blocks: the inset moves the lonely top value's end in and gains.
+        let outliers = &blocks[blocks.len() - 48..];
+        let gain = |v: &[u8; 16]| {
+            exact_error(v, &encode_values(v, Fit::MinMax)) - exact_error(v, &encode_values(v, Fit::Inset))
+        };
+        assert!(outliers.iter().map(gain).sum::<f64>() > 0.0);
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_kernel_equals_the_portable_code() {
@@ -606,8 +739,8 @@ mod tests {
             return;
         }
         let blocks = test_blocks();
-        for (fit, refit) in [(Fit::MinMax, false), (Fit::Refit, true)] {
-            let simd = avx2::encode_blocks(&blocks, refit);
+        for fit in [Fit::MinMax, Fit::Refit, Fit::Inset] {
+            let simd = avx2::encode_blocks(&blocks, fit);
             for (v, s) in blocks.iter().zip(&simd) {
                 assert_eq!(*s, encode_values(v, fit), "{v:?} {fit:?}");
             }
@@ -621,7 +754,7 @@ mod tests {
         {
             let rgba: Vec<u8> = (0..w * h * 4).map(|_| rng(&mut seed) as u8).collect();
             let bw = w.div_ceil(4);
-            for fit in [Fit::MinMax, Fit::Refit] {
+            for fit in [Fit::MinMax, Fit::Refit, Fit::Inset] {
                 for channel in 0..4 {
                     for by in 0..h.div_ceil(4) {
                         let mut a = vec![0u8; bw * 16];
