@@ -17,8 +17,9 @@
 //! Degenerate triangles (zero normal) and triangles with non-finite corners are left out: they
 //! can never be hit.
 
-use super::sah::Bvh2;
+use super::sah::{Box3, Bvh2};
 use super::BuildQuality;
+use crate::mesh::{Aabb, Mesh};
 use glam::Vec3;
 use glam::Vec3A;
 
@@ -111,18 +112,128 @@ struct Bounds {
     max: Vec3,
 }
 
+/// Triangles per parallel task when the triangles are read.
+const READ_CHUNK: usize = 4096;
+
+/// The triangles of a scene that can be hit, in both forms the build needs, read from the meshes
+/// once: the kernels' [`Prepared`] form (for the packets) and a box (for the binary builders).
+pub(super) struct Triangles {
+    /// By compact index (the hittable triangles, in global id order).
+    prep: Vec<Prepared>,
+    boxes: Vec<Box3>,
+    /// Global id of each compact index.
+    ids: Vec<u32>,
+    /// Bounds of `boxes`, and of their doubled centroids.
+    bounds: Box3,
+    cbounds: Box3,
+    /// Bounds of every corner of every triangle, hittable or not (NaN coordinates ignored).
+    pub corners: Aabb,
+}
+
+impl Triangles {
+    /// Reads the triangles of `meshes`, whose first global ids are `offsets` (in parallel over
+    /// fixed chunks for big meshes; every result is the sequential one).
+    pub fn new(meshes: &[&Mesh], offsets: &[u32]) -> Triangles {
+        use rayon::prelude::*;
+        let total = *offsets.last().unwrap_or(&0) as usize;
+        let (mut prep, mut boxes) = (Vec::with_capacity(total), Vec::with_capacity(total));
+        // Unhittable triangles get an empty box (and a zero triangle), and are dropped below.
+        let read = |m: &Mesh, t: &[u32; 3]| {
+            let p = |j: usize| m.positions[t[j] as usize];
+            let (a, b, c) = (p(0), p(1), p(2));
+            match Prepared::new(a, b, c) {
+                Some(tri) => {
+                    let (a, b, c) = (Vec3A::from(a), Vec3A::from(b), Vec3A::from(c));
+                    (tri, Box3 { min: a.min(b).min(c), max: a.max(b).max(c) })
+                }
+                None => (ZERO_TRIANGLE, Box3::EMPTY),
+            }
+        };
+        for m in meshes {
+            if m.indices.len() > 4 * READ_CHUNK {
+                let (mut p, mut b) = (Vec::new(), Vec::new());
+                let out = if prep.is_empty() { (&mut prep, &mut boxes) } else { (&mut p, &mut b) };
+                m.indices
+                    .par_iter()
+                    .with_min_len(READ_CHUNK)
+                    .map(|t| read(m, t))
+                    .unzip_into_vecs(out.0, out.1);
+                prep.extend(p);
+                boxes.extend(b);
+            } else {
+                for t in &m.indices {
+                    let (tri, b) = read(m, t);
+                    prep.push(tri);
+                    boxes.push(b);
+                }
+            }
+        }
+        // Bounds and hittable counts of fixed chunks, folded in order.
+        let fold = |chunk: &[Box3]| {
+            let (mut b, mut c, mut n) = (Box3::EMPTY, Box3::EMPTY, 0usize);
+            for r in chunk {
+                if r.min.x <= r.max.x {
+                    b.grow(r);
+                    c.grow_point(r.centroid2());
+                    n += 1;
+                }
+            }
+            (b, c, n)
+        };
+        let per_chunk: Vec<(Box3, Box3, usize)> = if total > 4 * READ_CHUNK {
+            boxes.par_chunks(READ_CHUNK).map(fold).collect()
+        } else {
+            boxes.chunks(READ_CHUNK).map(fold).collect()
+        };
+        let (mut bounds, mut cbounds, mut hittable) = (Box3::EMPTY, Box3::EMPTY, 0usize);
+        for (b, c, n) in &per_chunk {
+            bounds.grow(b);
+            cbounds.grow(c);
+            hittable += n;
+        }
+        // Every corner of a hittable triangle is finite, so its box holds its corners exactly.
+        let mut corners = Aabb::EMPTY;
+        if hittable > 0 {
+            corners.grow(bounds.min.into());
+            corners.grow(bounds.max.into());
+        }
+        let mut ids: Vec<u32> = (0..total as u32).collect();
+        if hittable < total {
+            // Rare: drop the unhittable triangles, whose corners still count for the bounds.
+            for (k, m) in meshes.iter().enumerate() {
+                for (i, t) in m.indices.iter().enumerate() {
+                    if boxes[offsets[k] as usize + i].min.x > boxes[offsets[k] as usize + i].max.x {
+                        for &v in t {
+                            corners.grow(m.positions[v as usize]);
+                        }
+                    }
+                }
+            }
+            let keep: Vec<bool> = boxes.iter().map(|r| r.min.x <= r.max.x).collect();
+            let mut k = keep.iter();
+            ids.retain(|_| *k.next().unwrap_or(&false));
+            let mut k = keep.iter();
+            prep.retain(|_| *k.next().unwrap_or(&false));
+            let mut k = keep.iter();
+            boxes.retain(|_| *k.next().unwrap_or(&false));
+        }
+        Triangles { prep, boxes, ids, bounds, cbounds, corners }
+    }
+}
+
 impl WideBvh {
-    /// Builds the BVH over the triangles `tris` (which must all pass [`Prepared::new`]), whose
-    /// global ids are `ids`, with the binary builder `quality` names; `None` when there are none.
-    pub fn build(tris: &[[Vec3A; 3]], ids: &[u32], quality: BuildQuality) -> Option<WideBvh> {
-        if tris.is_empty() {
+    /// Builds the BVH over the triangles `tris` with the binary builder `quality` names; `None`
+    /// when none can be hit.
+    pub fn build(tris: Triangles, quality: BuildQuality) -> Option<WideBvh> {
+        let Triangles { prep, boxes, ids, bounds, cbounds, .. } = tris;
+        if boxes.is_empty() {
             return None;
         }
-        let (refs, bounds, cbounds) = super::sah::primitive_boxes(tris);
         let bvh2 = match quality {
-            BuildQuality::Sah => super::sah::build_from(refs, bounds, cbounds),
-            BuildQuality::Fast => super::morton::build(&refs, bounds, cbounds),
+            BuildQuality::Sah => super::sah::build_from(boxes, bounds, cbounds),
+            BuildQuality::Fast => super::morton::build(&boxes, bounds, cbounds),
         };
+        let (tris, ids) = (&prep[..], &ids[..]);
         let counts = subtree_counts(&bvh2);
         let bounds = |n: usize| {
             let a = &bvh2.nodes[n];
@@ -214,7 +325,7 @@ impl WideBvh {
 
     /// Appends the triangles below BVH2 inner node `n` (a subtree of at most [`PACKET`]
     /// triangles; the SAH builder makes none) as one leaf and returns its reference.
-    fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[[Vec3A; 3]], ids: &[u32]) -> u32 {
+    fn leaf(&mut self, bvh2: &Bvh2, n: usize, tris: &[Prepared], ids: &[u32]) -> u32 {
         let mut prims = Vec::new();
         let mut stack = vec![n];
         while let Some(m) = stack.pop() {
@@ -239,11 +350,10 @@ impl WideBvh {
 }
 
 /// The packet of up to [`PACKET`] triangles `prims` (unused lanes never hit).
-fn packet(prims: &[u32], tris: &[[Vec3A; 3]], ids: &[u32]) -> Packet {
+fn packet(prims: &[u32], tris: &[Prepared], ids: &[u32]) -> Packet {
     let mut p = EMPTY_PACKET;
     for (lane, &prim) in prims.iter().take(PACKET).enumerate() {
-        let tri = &tris[prim as usize];
-        let t = Prepared::new(tri[0].into(), tri[1].into(), tri[2].into()).unwrap_or(ZERO_TRIANGLE);
+        let t = &tris[prim as usize];
         for a in 0..3 {
             p.v0[a][lane] = t.v0[a];
             p.f1[a][lane] = t.f1[a];

@@ -54,9 +54,10 @@ mod sah;
 mod tests;
 
 use crate::mesh::Mesh;
-use bvh::{Prepared, WideBvh};
+#[cfg(test)]
+use bvh::Prepared;
+use bvh::{Triangles, WideBvh};
 use glam::Vec3;
-use glam::Vec3A;
 use kernel::{Best, Portable, RayPre};
 
 /// Rays per bundle of [`Scene::occluded_bundle`].
@@ -124,48 +125,16 @@ impl Scene {
 
     /// [`Scene::new`] with the BVH builder `quality` (see [`BuildQuality::for_workload`]).
     pub fn with_quality(meshes: &[&Mesh], quality: BuildQuality) -> Scene {
-        let mut bounds = crate::mesh::Aabb::EMPTY;
         let mut offsets = Vec::with_capacity(meshes.len() + 1);
         let mut total = 0u32;
         for m in meshes {
             offsets.push(total);
             total += m.indices.len() as u32;
-            for tri in &m.indices {
-                for &i in tri {
-                    bounds.grow(m.positions[i as usize]);
-                }
-            }
         }
         offsets.push(total);
-        let diagonal = bounds.diagonal();
-        // The triangles that can be hit, with their global ids (in parallel for big meshes;
-        // the collected order is the sequential one).
-        let mut tris = Vec::with_capacity(total as usize);
-        let mut ids = Vec::with_capacity(total as usize);
-        for (k, m) in meshes.iter().enumerate() {
-            let hittable = |(i, t): (usize, &[u32; 3])| {
-                let p = |j: usize| m.positions[t[j] as usize];
-                Prepared::new(p(0), p(1), p(2))
-                    .map(|_| ([p(0), p(1), p(2)].map(Vec3A::from), offsets[k] + i as u32))
-            };
-            if m.indices.len() > 16384 {
-                use rayon::prelude::*;
-                let (t, i): (Vec<[Vec3A; 3]>, Vec<u32>) =
-                    m.indices.par_iter().enumerate().with_min_len(4096).filter_map(hittable).unzip();
-                if tris.is_empty() {
-                    (tris, ids) = (t, i);
-                } else {
-                    tris.extend(t);
-                    ids.extend(i);
-                }
-            } else {
-                for (t, id) in m.indices.iter().enumerate().filter_map(hittable) {
-                    tris.push(t);
-                    ids.push(id);
-                }
-            }
-        }
-        Scene { bvh: WideBvh::build(&tris, &ids, quality), offsets, diagonal, wide: wide_kernel_available() }
+        let tris = Triangles::new(meshes, &offsets);
+        let diagonal = tris.corners.diagonal();
+        Scene { bvh: WideBvh::build(tris, quality), offsets, diagonal, wide: wide_kernel_available() }
     }
 
     /// Total number of triangles over all meshes.

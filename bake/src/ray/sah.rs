@@ -82,8 +82,9 @@ pub(super) fn build(tris: &[[Vec3A; 3]]) -> Bvh2 {
 }
 
 /// The boxes of the triangles `tris`, the bounds of those boxes and the bounds of their doubled
-/// centroids: what both builders (this one and [`super::morton`]) start from. Computed in fixed
-/// chunks (in parallel) folded in chunk order: the same bounds on any thread count.
+/// centroids: what both builders start from (as [`super::bvh::Triangles`] makes them from a
+/// scene's meshes), for tests. Computed in fixed chunks (in parallel) folded in chunk order.
+#[cfg(test)]
 pub(super) fn primitive_boxes(tris: &[[Vec3A; 3]]) -> (Vec<Box3>, Box3, Box3) {
     use rayon::prelude::*;
     let tri_box = |t: &[Vec3A; 3]| Box3 { min: t[0].min(t[1]).min(t[2]), max: t[0].max(t[1]).max(t[2]) };
