@@ -7,17 +7,19 @@
 //!
 //! ```sh
 //! cargo run --release -p kiln-bake --example normal_bench -- [--runs 3] [--with-512] [--svg out.svg]
-//!     [--only <pair>] [--res <size>] [--spp <n>] [--time-only] [--hash]
+//!     [--only <pair>] [--res <size>] [--spp <n>] [--time-only] [--hash] [--hit-nearest]
+//!     [--ignore-backfaces]
 //! ```
 //! `--hash` also prints a hash of each map's float bits, to check that a change keeps the output
-//! identical.
+//! identical; `--hit-nearest` and `--ignore-backfaces` bake with those settings instead of the
+//! reference's (for such checks).
 //! Prints a Markdown table (the BENCHMARKS.md section) and optionally writes an SVG chart of time
 //! against mean angular error.
 
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
-use kiln_bake::normal::{bake_normal_map, NormalBakeOptions, RayNormals};
+use kiln_bake::normal::{bake_normal_map, HitSelection, NormalBakeOptions, RayNormals};
 use kiln_bake::normal_verify::{verify_normal_map, HighReference, VerifyOptions};
 use std::path::{Path, PathBuf};
 
@@ -201,6 +203,13 @@ fn main() {
     // Bakes only, without the verifier's closest-point tree and checks (for profilers).
     let time_only = args.iter().any(|a| a == "--time-only");
     let hash = args.iter().any(|a| a == "--hash");
+    // Other bake settings than the reference's, to check that a change keeps those maps too.
+    let hit_selection = if args.iter().any(|a| a == "--hit-nearest") {
+        HitSelection::NearestToSurface
+    } else {
+        HitSelection::FirstFromCage
+    };
+    let ignore_backfaces = args.iter().any(|a| a == "--ignore-backfaces");
     let only = args.iter().position(|a| a == "--only").and_then(|i| args.get(i + 1)).cloned();
     let only_res: Option<u32> =
         args.iter().position(|a| a == "--res").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok());
@@ -245,6 +254,8 @@ fn main() {
                     max_back: Some(back),
                     samples_per_texel: spp,
                     ray_normals: pair.ray_normals,
+                    hit_selection,
+                    ignore_backfaces,
                     ..Default::default()
                 };
                 let mut times = Vec::new();

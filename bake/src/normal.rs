@@ -323,9 +323,28 @@ impl Tracer<'_> {
         }
     }
 
-    /// The first half of a sample: its ray and hit selection.
+    /// Two closest-hit queries in `group` at once (see [`Tracer::closest`]).
     #[inline(always)]
-    fn trace(&self, s: &TexelSample) -> Traced {
+    fn closest2(
+        &self,
+        group: &HighGroup,
+        origins: [Vec3; 2],
+        dirs: [Vec3; 2],
+        max: [f32; 2],
+    ) -> [Option<Hit>; 2] {
+        if self.opts.ignore_backfaces {
+            let normals = &self.high_face_normals;
+            group.scene.closest_hit2_inline(origins, dirs, max, |j, local| {
+                normals[group.high_triangle(local) as usize].dot(dirs[j]) <= 0.0
+            })
+        } else {
+            group.scene.closest_hit2_inline(origins, dirs, max, |_, _| true)
+        }
+    }
+
+    /// The first half of a sample: its rays (none, one or two) and how their hits are read.
+    #[inline(always)]
+    fn plan(&self, s: &TexelSample) -> Plan<'_> {
         let p = s.position;
         let bary = Vec3::from_array(s.barycentrics);
         let d = match &self.ray_normals {
@@ -339,58 +358,125 @@ impl Tracer<'_> {
             },
             None => self.groups.first(),
         };
+        let mut plan = Plan {
+            group,
+            kind: RayKind::None,
+            p,
+            d,
+            lead: 0.0,
+            rays: 0,
+            o: [p; 2],
+            dir: [d; 2],
+            max: [0.0; 2],
+        };
+        if group.is_none() {
+            return plan;
+        }
+        if let Some(cage) = self.cage {
+            let idx = cage.indices[s.triangle as usize];
+            let c = cage.positions[idx[0] as usize] * bary.x
+                + cage.positions[idx[1] as usize] * bary.y
+                + cage.positions[idx[2] as usize] * bary.z;
+            let to_low = p - c;
+            let len = to_low.length();
+            let (origin, dir, max) = if len > 1e-7 * (1.0 + p.abs().max_element()) {
+                (c, to_low / len, len + self.back)
+            } else {
+                (p, -d, self.back)
+            };
+            (plan.kind, plan.rays, plan.o[0], plan.dir[0], plan.max[0]) =
+                (RayKind::Cage, 1, origin, dir, max);
+            return plan;
+        }
+        match self.opts.hit_selection {
+            HitSelection::FirstFromCage => {
+                let origin = p + d * self.front;
+                (plan.kind, plan.rays, plan.o[0], plan.dir[0], plan.max[0]) =
+                    (RayKind::First, 1, origin, -d, self.front + self.back);
+            }
+            HitSelection::NearestToSurface => {
+                // Both rays start `lead` behind P, so a high surface through P itself (flat areas
+                // of a sculpt coincide with the low mesh) is found by both instead of by
+                // neither; distances are then measured from P.
+                let lead = NEAREST_LEAD * (self.front + self.back);
+                plan.kind = RayKind::Nearest;
+                plan.rays = 2;
+                plan.lead = lead;
+                plan.o = [p - d * lead, p + d * lead];
+                plan.dir = [d, -d];
+                plan.max = [self.front + lead, self.back + lead];
+            }
+        }
+        plan
+    }
+
+    /// What a sample's plan found, from the hits of its rays.
+    #[inline(always)]
+    fn finish(&self, plan: &Plan, hits: [Option<Hit>; 2]) -> Traced {
+        let (p, d) = (plan.p, plan.d);
         // (hit, hit point, outward direction of the ray for the height)
-        // A match, not `and_then`: the closure would be compiled without the v3 features of
-        // `bake_tile_x86_64_v3`, and the kernel call in it would not inline.
-        let found: Option<(Hit, Vec3, Vec3)> = match group {
-            None => None,
-            Some(group) => {
-                if let Some(cage) = self.cage {
-                    let idx = cage.indices[s.triangle as usize];
-                    let c = cage.positions[idx[0] as usize] * bary.x
-                        + cage.positions[idx[1] as usize] * bary.y
-                        + cage.positions[idx[2] as usize] * bary.z;
-                    let to_low = p - c;
-                    let len = to_low.length();
-                    let (origin, dir, max) = if len > 1e-7 * (1.0 + p.abs().max_element()) {
-                        (c, to_low / len, len + self.back)
-                    } else {
-                        (p, -d, self.back)
-                    };
-                    self.closest(group, origin, dir, max).map(|h| (h, origin + dir * h.t, -dir))
-                } else {
-                    match self.opts.hit_selection {
-                        HitSelection::FirstFromCage => {
-                            let origin = p + d * self.front;
-                            self.closest(group, origin, -d, self.front + self.back)
-                                .map(|h| (h, origin - d * h.t, d))
-                        }
-                        HitSelection::NearestToSurface => {
-                            // Both rays start `lead` behind P, so a high surface through P itself
-                            // (flat areas of a sculpt coincide with the low mesh) is found by both
-                            // instead of by neither; distances are then measured from P.
-                            let lead = NEAREST_LEAD * (self.front + self.back);
-                            let out = self.closest(group, p - d * lead, d, self.front + lead);
-                            let inn = self.closest(group, p + d * lead, -d, self.back + lead);
-                            let from_p = |h: &Hit| (h.t - lead).abs();
-                            match (out, inn) {
-                                (Some(o), Some(i)) if from_p(&i) < from_p(&o) => {
-                                    Some((i, p - d * (i.t - lead), d))
-                                }
-                                (Some(o), _) => Some((o, p + d * (o.t - lead), d)),
-                                (None, Some(i)) => Some((i, p - d * (i.t - lead), d)),
-                                (None, None) => None,
-                            }
-                        }
-                    }
+        let found: Option<(Hit, Vec3, Vec3)> = match plan.kind {
+            RayKind::None => None,
+            RayKind::Cage => {
+                let (origin, dir) = (plan.o[0], plan.dir[0]);
+                hits[0].map(|h| (h, origin + dir * h.t, -dir))
+            }
+            RayKind::First => {
+                let origin = plan.o[0];
+                hits[0].map(|h| (h, origin - d * h.t, d))
+            }
+            RayKind::Nearest => {
+                let lead = plan.lead;
+                let from_p = |h: &Hit| (h.t - lead).abs();
+                match (hits[0], hits[1]) {
+                    (Some(o), Some(i)) if from_p(&i) < from_p(&o) => Some((i, p - d * (i.t - lead), d)),
+                    (Some(o), _) => Some((o, p + d * (o.t - lead), d)),
+                    (None, Some(i)) => Some((i, p - d * (i.t - lead), d)),
+                    (None, None) => None,
                 }
             }
         };
         let Some((hit, point, outward)) = found else { return Traced::MISS };
         Traced {
-            triangle: group.expect("a hit has a group").high_triangle(hit.triangle),
+            triangle: plan.group.expect("a hit has a group").high_triangle(hit.triangle),
             barycentrics: hit.barycentrics,
             height: (point - p).dot(outward),
+        }
+    }
+
+    /// Traces the samples of a tile in order, two rays at a time (the two rays of a
+    /// nearest-to-surface sample, or the rays of two consecutive one-ray samples in the same
+    /// high group), one at a time otherwise. The same hits as tracing each ray alone.
+    #[inline(always)]
+    fn trace_all(&self, samples: &[TexelSample], traced: &mut Vec<Traced>) {
+        let mut k = 0;
+        while k < samples.len() {
+            let a = self.plan(&samples[k]);
+            let Some(group) = a.group else {
+                traced.push(Traced::MISS);
+                k += 1;
+                continue;
+            };
+            if a.rays == 2 {
+                let hits = self.closest2(group, a.o, a.dir, a.max);
+                traced.push(self.finish(&a, hits));
+                k += 1;
+                continue;
+            }
+            if k + 1 < samples.len() {
+                let b = self.plan(&samples[k + 1]);
+                if b.rays == 1 && b.group.is_some_and(|g| std::ptr::eq(g, group)) {
+                    let [ha, hb] =
+                        self.closest2(group, [a.o[0], b.o[0]], [a.dir[0], b.dir[0]], [a.max[0], b.max[0]]);
+                    traced.push(self.finish(&a, [ha, None]));
+                    traced.push(self.finish(&b, [hb, None]));
+                    k += 2;
+                    continue;
+                }
+            }
+            let h = self.closest(group, a.o[0], a.dir[0], a.max[0]);
+            traced.push(self.finish(&a, [h, None]));
+            k += 1;
         }
     }
 
@@ -413,6 +499,36 @@ impl Tracer<'_> {
             None => SampleResult { value: Vec3::Z, hit: true, degenerate: true, height },
         }
     }
+}
+
+/// How a sample's rays are read ([`Tracer::plan`]).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum RayKind {
+    /// No high group: no ray, a miss.
+    None,
+    /// One ray from the cage point toward the low surface.
+    Cage,
+    /// One ray from the front of the window along `-d` ([`HitSelection::FirstFromCage`]).
+    First,
+    /// Two rays from P, out along `d` and in along `-d` ([`HitSelection::NearestToSurface`]).
+    Nearest,
+}
+
+/// The rays of one sample.
+#[derive(Clone, Copy)]
+struct Plan<'a> {
+    group: Option<&'a HighGroup>,
+    kind: RayKind,
+    /// The low surface point and the ray normal there.
+    p: Vec3,
+    d: Vec3,
+    /// How far behind P the nearest-to-surface rays start.
+    lead: f32,
+    /// Rays used (0, 1 or 2) and their origins, unit directions and lengths.
+    rays: usize,
+    o: [Vec3; 2],
+    dir: [Vec3; 2],
+    max: [f32; 2],
 }
 
 /// What one sample's ray found.
@@ -474,9 +590,7 @@ fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usi
     // the shading of consecutive samples overlaps in the CPU (same operations per sample, so
     // the same bits as tracing and shading each sample in turn).
     let mut traced = Vec::with_capacity(samples.len());
-    for s in &samples {
-        traced.push(tracer.trace(s));
-    }
+    tracer.trace_all(&samples, &mut traced);
     let mut out = Vec::with_capacity(samples.len());
     let mut k = 0;
     while k < samples.len() {

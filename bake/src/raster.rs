@@ -373,7 +373,7 @@ impl<'a> Rasterizer<'a> {
         uv: Vec2,
         inside: bool,
     ) -> TexelSample {
-        let w = w.map(|v| v as f32);
+        let w = [w[0] as f32, w[1] as f32, w[2] as f32];
         let b = if tri.swapped { [w[0], w[2], w[1]] } else { w };
         let idx = self.mesh.indices[t as usize];
         let pos = |k: usize| self.mesh.positions[idx[k] as usize];
@@ -491,7 +491,8 @@ impl EdgeEquations {
     /// The three edge values at `p` (`p` is inside when all are positive).
     #[inline(always)]
     fn values(&self, p: [i64; 2]) -> [i64; 3] {
-        [0, 1, 2].map(|k| self.a[k] * p[0] + self.b[k] * p[1] + self.c[k])
+        let v = |k: usize| self.a[k] * p[0] + self.b[k] * p[1] + self.c[k];
+        [v(0), v(1), v(2)]
     }
 }
 
@@ -500,10 +501,11 @@ impl EdgeEquations {
 /// error, and renormalised).
 #[inline(always)]
 fn weights(e: [f64; 3]) -> [f64; 3] {
-    let w = e.map(|v| v.max(0.0));
+    // Written out, not with `map` (whose closures could be left out of line, see `sample`).
+    let w = [e[0].max(0.0), e[1].max(0.0), e[2].max(0.0)];
     let sum = w[0] + w[1] + w[2];
     if sum > 0.0 {
-        w.map(|v| v / sum)
+        [w[0] / sum, w[1] / sum, w[2] / sum]
     } else {
         [1.0 / 3.0; 3]
     }

@@ -419,6 +419,181 @@ pub(super) fn closest<L: Lanes>(
     best
 }
 
+/// One ray's closest-hit traversal in progress ([`closest2`]): the state [`closest`] keeps in
+/// its locals.
+struct Walk {
+    best: Best,
+    sp: usize,
+    cur: u32,
+    live: bool,
+}
+
+/// One step of [`closest`]'s loop for walk `w`: the node or leaf `w.cur`, then the next
+/// reference (a child, or the nearest stack entry not behind the best hit); `w.live` turns
+/// false when the stack runs out. The same visits, in the same order, with the same tests.
+#[inline(always)]
+fn walk_step<L: Lanes>(
+    bvh: &WideBvh,
+    k: &L,
+    w: &mut Walk,
+    stack: &mut [MaybeUninit<Entry>],
+    accept: &mut impl FnMut(u32) -> bool,
+) {
+    let cur = w.cur;
+    if cur & LEAF == 0 {
+        // SAFETY: inner references are indices into `nodes` (built so).
+        let node = unsafe { bvh.nodes.get_unchecked(cur as usize) };
+        let mut tn = [0.0f32; WIDTH];
+        let mut mask = k.node(node, w.best.t, &mut tn);
+        if mask != 0 {
+            let a = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if mask == 0 {
+                w.cur = node.child[a];
+                return;
+            }
+            let b = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if mask == 0 {
+                let (near, far) = if tn[b] < tn[a] { (b, a) } else { (a, b) };
+                // SAFETY: see `occluded`.
+                unsafe { stack.get_unchecked_mut(w.sp).write(Entry { node: node.child[far], t: tn[far] }) };
+                w.sp += 1;
+                w.cur = node.child[near];
+                return;
+            }
+            let base = w.sp;
+            for i in [a, b] {
+                unsafe { stack.get_unchecked_mut(w.sp).write(Entry { node: node.child[i], t: tn[i] }) };
+                w.sp += 1;
+            }
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                unsafe { stack.get_unchecked_mut(w.sp).write(Entry { node: node.child[i], t: tn[i] }) };
+                w.sp += 1;
+            }
+            // SAFETY: entries base..sp were just written.
+            let run = unsafe { &mut *(&mut stack[base..w.sp] as *mut [MaybeUninit<Entry>] as *mut [Entry]) };
+            for i in 1..run.len() {
+                let e = run[i];
+                let mut j = i;
+                while j > 0 && run[j - 1].t < e.t {
+                    run[j] = run[j - 1];
+                    j -= 1;
+                }
+                run[j] = e;
+            }
+            w.sp -= 1;
+            w.cur = run[run.len() - 1].node;
+            return;
+        }
+    } else {
+        let (first, count) = leaf_range(cur);
+        let mut tl = [0.0f32; PACKET];
+        for pi in first..first + count {
+            let p = &bvh.packets[pi];
+            let mut m = k.packet_closest(p, w.best.t, &mut tl);
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let (t, id) = (tl[i], p.id[i]);
+                let best = &w.best;
+                let better =
+                    if best.found { t < best.t || (t == best.t && id < best.id) } else { t < best.t };
+                if better && accept(id) {
+                    w.best = Best { t, id, packet: pi as u32, lane: i as u32, found: true };
+                }
+            }
+        }
+    }
+    loop {
+        if w.sp == 0 {
+            w.live = false;
+            return;
+        }
+        w.sp -= 1;
+        // SAFETY: entries below `sp` were written.
+        let e = unsafe { stack.get_unchecked(w.sp).assume_init() };
+        if e.t <= w.best.t {
+            w.cur = e.node;
+            return;
+        }
+    }
+}
+
+/// [`closest`] for two rays at once, their traversals interleaved step by step: each step is a
+/// chain of dependent loads and tests, and the other ray's step can run while one waits. Each
+/// ray gets exactly [`closest`]'s answer on its own (`None` rays find nothing); `accept` gets
+/// the ray's index (0 or 1) and a triangle id. Everything is inlined into the caller, with no
+/// closure holding lane code, so it takes the caller's target features; `wide` selects the
+/// AVX2 lanes and must only be `true` on a CPU with AVX2.
+#[inline(always)]
+pub(super) fn closest2_inline(
+    bvh: &WideBvh,
+    rays: [Option<RayPre>; 2],
+    tmax: [f32; 2],
+    accept: &mut impl FnMut(usize, u32) -> bool,
+    wide: bool,
+) -> [Best; 2] {
+    let mut on_stack = [[MaybeUninit::<Entry>::uninit(); INLINE_STACK]; 2];
+    let mut on_heap = [Vec::new(), Vec::new()];
+    let [s0, s1] = &mut on_stack;
+    let [h0, h1] = &mut on_heap;
+    let (s0, s1): (&mut [MaybeUninit<Entry>], &mut [MaybeUninit<Entry>]) =
+        if bvh.stack_capacity <= INLINE_STACK {
+            (s0, s1)
+        } else {
+            h0.resize(bvh.stack_capacity, MaybeUninit::<Entry>::uninit());
+            h1.resize(bvh.stack_capacity, MaybeUninit::<Entry>::uninit());
+            (h0, h1)
+        };
+    let dummy = RayPre::with_inverse([0.0; 3], [0.0, 0.0, 1.0], [f32::INFINITY, f32::INFINITY, 1.0]);
+    let (r0, r1) = (rays[0].unwrap_or(dummy), rays[1].unwrap_or(dummy));
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: the caller only passes `wide` on CPUs with AVX2.
+        let (k0, k1) = unsafe { (Avx2::new(r0), Avx2::new(r1)) };
+        return closest2(bvh, [&k0, &k1], [rays[0].is_some(), rays[1].is_some()], tmax, accept, s0, s1);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = wide;
+    let (k0, k1) = (Portable(r0), Portable(r1));
+    closest2(bvh, [&k0, &k1], [rays[0].is_some(), rays[1].is_some()], tmax, accept, s0, s1)
+}
+
+/// The interleaved loop of [`closest2_inline`].
+#[inline(always)]
+fn closest2<L: Lanes>(
+    bvh: &WideBvh,
+    k: [&L; 2],
+    live: [bool; 2],
+    tmax: [f32; 2],
+    accept: &mut impl FnMut(usize, u32) -> bool,
+    s0: &mut [MaybeUninit<Entry>],
+    s1: &mut [MaybeUninit<Entry>],
+) -> [Best; 2] {
+    debug_assert!(s0.len() >= bvh.stack_capacity && s1.len() >= bvh.stack_capacity);
+    let walk = |j: usize| Walk {
+        best: Best { t: tmax[j], id: u32::MAX, packet: 0, lane: 0, found: false },
+        sp: 0,
+        cur: bvh.root,
+        live: live[j],
+    };
+    let (mut w0, mut w1) = (walk(0), walk(1));
+    while w0.live && w1.live {
+        walk_step(bvh, k[0], &mut w0, s0, &mut |id| accept(0, id));
+        walk_step(bvh, k[1], &mut w1, s1, &mut |id| accept(1, id));
+    }
+    while w0.live {
+        walk_step(bvh, k[0], &mut w0, s0, &mut |id| accept(0, id));
+    }
+    while w1.live {
+        walk_step(bvh, k[1], &mut w1, s1, &mut |id| accept(1, id));
+    }
+    [w0.best, w1.best]
+}
+
 #[cfg(target_arch = "x86_64")]
 pub(super) use avx2::Avx2;
 
@@ -446,12 +621,17 @@ mod avx2 {
         #[inline(always)]
         pub unsafe fn new(ray: RayPre) -> Avx2 {
             unsafe {
+                // Written out, not with `map`: the closures would be functions of their own,
+                // compiled without AVX, and the broadcasts would become calls.
+                let [ox, oy, oz] = ray.o;
+                let [ix, iy, iz] = ray.inv;
+                let [dx, dy, dz] = ray.d;
                 Avx2 {
                     ray,
-                    o8: ray.o.map(|v| _mm256_set1_ps(v)),
-                    inv8: ray.inv.map(|v| _mm256_set1_ps(v)),
-                    o4: ray.o.map(|v| _mm_set1_ps(v)),
-                    d4: ray.d.map(|v| _mm_set1_ps(v)),
+                    o8: [_mm256_set1_ps(ox), _mm256_set1_ps(oy), _mm256_set1_ps(oz)],
+                    inv8: [_mm256_set1_ps(ix), _mm256_set1_ps(iy), _mm256_set1_ps(iz)],
+                    o4: [_mm_set1_ps(ox), _mm_set1_ps(oy), _mm_set1_ps(oz)],
+                    d4: [_mm_set1_ps(dx), _mm_set1_ps(dy), _mm_set1_ps(dz)],
                 }
             }
         }

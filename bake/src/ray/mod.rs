@@ -326,6 +326,25 @@ impl Scene {
         hit_record(bvh, best, origin, dir)
     }
 
+    /// [`Scene::closest_hit_inline`] for two rays at once (ray `j` from `origins[j]` along unit
+    /// `dirs[j]` within `max_distances[j]`; `accept(j, id)` filters its triangles), their
+    /// traversals interleaved so that one ray's dependent loads overlap the other's. Each ray
+    /// gets exactly the answer [`Scene::closest_hit_where`] gives it alone.
+    #[inline(always)]
+    pub(crate) fn closest_hit2_inline(
+        &self,
+        origins: [Vec3; 2],
+        dirs: [Vec3; 2],
+        max_distances: [f32; 2],
+        mut accept: impl FnMut(usize, u32) -> bool,
+    ) -> [Option<Hit>; 2] {
+        let Some(bvh) = self.bvh.as_ref() else { return [None, None] };
+        let rays = [RayPre::new(origins[0], dirs[0]), RayPre::new(origins[1], dirs[1])];
+        // `wide` is only set when the CPU has AVX2 and the other v3 features.
+        let [b0, b1] = kernel::closest2_inline(bvh, rays, max_distances, &mut accept, self.wide);
+        [hit_record(bvh, b0, origins[0], dirs[0]), hit_record(bvh, b1, origins[1], dirs[1])]
+    }
+
     /// The portable kernel whatever the CPU (for tests comparing the kernels).
     #[cfg(test)]
     fn with_portable_kernel(mut self) -> Scene {

@@ -449,3 +449,26 @@ fn build_quality_follows_rays_per_triangle() {
     assert_eq!(BuildQuality::for_workload(0, 0), BuildQuality::Sah);
     assert_eq!(BuildQuality::for_workload(u64::MAX, u64::MAX), BuildQuality::Sah);
 }
+
+/// Two interleaved traversals give each ray exactly its single-ray answer (wide and portable
+/// kernels, with a filter that depends on the ray, and with non-finite rays).
+#[test]
+fn two_ray_closest_hits_match_single_rays() {
+    let mut rng = Rng(4242);
+    let mesh = soup(&mut rng, 600);
+    let (a, b) = scene_pair(&[&mesh]);
+    for i in 0..2000 {
+        let mut o = [rng.point(-1.5, 1.5), rng.point(-1.5, 1.5)];
+        let d = [rng.dir(), rng.dir()];
+        let tmax = [if i % 3 == 0 { rng.range(0.1, 2.0) } else { f32::INFINITY }, rng.range(0.5, 3.0)];
+        if i % 97 == 0 {
+            o[i % 2] = Vec3::new(f32::NAN, 0.0, 0.0);
+        }
+        for s in [&a, &b] {
+            let want =
+                [0, 1].map(|j| s.closest_hit_where(o[j], d[j], tmax[j], |id| (id + j as u32) % 3 != 0));
+            let got = s.closest_hit2_inline(o, d, tmax, |j, id| (id + j as u32) % 3 != 0);
+            assert_eq!(got, want, "ray pair {i}");
+        }
+    }
+}
