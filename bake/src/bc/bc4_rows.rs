@@ -252,7 +252,7 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     unsafe fn positions(v: __m256i, lo: __m256i, hi: __m256i) -> __m256i {
         let u = _mm256_xor_si256(_mm256_sub_epi8(v, lo), _mm256_set1_epi8(-128));
-        positions_of(u, _mm256_sub_epi8(hi, lo))
+        positions_of(u, _mm256_sub_epi8(hi, lo), _mm256_setzero_si256())
     }
 
     /// [`Fit::Inset`](super::Fit::Inset) of one register, `lo`, `hi` broadcast per lane: the
@@ -266,9 +266,10 @@ mod avx2 {
         // r >> 5 per byte: the word shift brings in bits of the neighbouring byte, masked off.
         let d = _mm256_and_si256(_mm256_srli_epi16::<5>(r), _mm256_set1_epi8(7));
         let r_in = _mm256_sub_epi8(r, _mm256_add_epi8(d, d));
-        // min(max(x − (lo + d), 0), r − 2d): the clamped value's offset from the inset `lo`.
-        let u = _mm256_min_epu8(_mm256_subs_epu8(v, _mm256_add_epi8(lo, d)), r_in);
-        let p = positions_of(_mm256_xor_si256(u, _mm256_set1_epi8(-128)), r_in);
+        // x clamped to lo + d ..= hi − d reaches lo + d + c_j (the thresholds of the inset
+        // range) exactly when x does (c_1 ≥ 1 and c_7 ≤ r − 2d), so no clamp is needed.
+        let u = _mm256_xor_si256(_mm256_sub_epi8(v, lo), _mm256_set1_epi8(-128));
+        let p = positions_of(u, r_in, d);
         let inner = _mm256_setr_epi8(
             0, -128, -128, -128, -128, -128, -128, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -128, -128, -128, -128,
             -128, -128, 0, 0, 0, 0, 0, 0, 0, 0, 0,
@@ -277,17 +278,18 @@ mod avx2 {
     }
 
     /// Per byte: the position 0..=7 of `u` (the value's offset from `lo`, biased by 128 for
-    /// signed compares, `0 ≤ u − 128 ≤ r`) for the range `r` (per lane, broadcast).
+    /// signed compares) for the range `r` starting at `lo + off` (`r`, `off` per lane,
+    /// broadcast; `off + r ≤ 255`): the number of thresholds `off + c_j` that `u − 128` reaches.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn positions_of(u: __m256i, r: __m256i) -> __m256i {
+    unsafe fn positions_of(u: __m256i, r: __m256i, off: __m256i) -> __m256i {
         let bias = _mm256_set1_epi8(-128);
         // c_j = ((2j − 1)·r + 13)·4682 >> 16 in words 0..7 (word 7 unused), then as bytes.
         let r = _mm256_unpacklo_epi8(r, _mm256_setzero_si256());
         let odd = _mm256_setr_epi16(1, 3, 5, 7, 9, 11, 13, 15, 1, 3, 5, 7, 9, 11, 13, 15);
         let c = _mm256_add_epi16(_mm256_mullo_epi16(r, odd), _mm256_set1_epi16(13));
         let c = _mm256_mulhi_epu16(c, _mm256_set1_epi16(4682));
-        let c = _mm256_xor_si256(_mm256_packus_epi16(c, c), bias);
+        let c = _mm256_xor_si256(_mm256_add_epi8(_mm256_packus_epi16(c, c), off), bias);
         // #{j : c_j ≤ x − lo} by binary search over the increasing thresholds (byte j − 1 of
         // `c` is c_j): c_4, then c_{p+2}, then c_{p+1} (signed compares of the biased bytes =
         // unsigned compares).
@@ -420,17 +422,24 @@ mod avx2 {
             (lo[i], hi[i], lo[i + 1], hi[i + 1]) = min_max2(v[i], v[i + 1]);
         }
         if MODE == INSET {
-            let mut two = 0u32;
+            let mut inner = [0u32; 4];
             for i in 0..4 {
-                let (p, d, inner) = inset(v[i], lo[i], hi[i]);
-                acc[i] = p;
+                let d;
+                (acc[i], d, inner[i]) = inset(v[i], lo[i], hi[i]);
                 lo[i] = _mm256_add_epi8(lo[i], d);
                 hi[i] = _mm256_sub_epi8(hi[i], d);
-                two |= ((inner as u16 == 0) as u32 | (((inner >> 16) == 0) as u32) << 1) << (2 * i);
             }
             // Blocks with every value at an end (rare: two-value blocks) keep the minimum and
-            // maximum (taken again).
-            if two != 0 {
+            // maximum (taken again). Whether any of the eight 16-bit lane masks is zero, by the
+            // "has a zero half-word" test on two 64-bit words: (x − 0x0001…) & !x & 0x8000…
+            let pairs = [0, 2].map(|i| inner[i] as u64 | (inner[i + 1] as u64) << 32);
+            let zero_half =
+                |x: u64| (x.wrapping_sub(0x0001_0001_0001_0001) & !x & 0x8000_8000_8000_8000) != 0;
+            if zero_half(pairs[0]) | zero_half(pairs[1]) {
+                let mut two = 0u32;
+                for (i, &m) in inner.iter().enumerate() {
+                    two |= ((m as u16 == 0) as u32 | (((m >> 16) == 0) as u32) << 1) << (2 * i);
+                }
                 for i in [0, 2] {
                     let (l0, h0, l1, h1) = min_max2(v[i], v[i + 1]);
                     for (k, l, h) in [(i, l0, h0), (i + 1, l1, h1)] {
