@@ -281,20 +281,27 @@ impl WideBvh {
                 max_depth = max_depth.max(depth);
                 let first = bvh2.nodes[n2].first as usize;
                 let mut members = [0usize; WIDTH];
+                // The half area of each member that is too big for one leaf packet (it can be
+                // opened), computed once per member.
+                let mut area = [None; WIDTH];
+                let openable = |m: usize| (counts[m] as usize > PACKET && !is_leaf(m)).then(|| half_area(m));
                 (members[0], members[1]) = (first, first + 1);
+                (area[0], area[1]) = (openable(first), openable(first + 1));
                 let mut len = 2;
                 while len < WIDTH {
-                    // Open the largest child that is too big for one leaf packet.
-                    let pick = members[..len]
-                        .iter()
-                        .enumerate()
-                        .filter(|&(_, &m)| counts[m] as usize > PACKET && !is_leaf(m))
-                        .max_by(|a, b| half_area(*a.1).total_cmp(&half_area(*b.1)))
-                        .map(|(i, _)| i);
-                    let Some(i) = pick else { break };
+                    // Open the largest openable member (the last of equal ones).
+                    let mut pick: Option<(usize, f32)> = None;
+                    for (i, a) in area[..len].iter().enumerate() {
+                        if let Some(a) = *a {
+                            if pick.is_none_or(|(_, b)| a.total_cmp(&b).is_ge()) {
+                                pick = Some((i, a));
+                            }
+                        }
+                    }
+                    let Some((i, _)) = pick else { break };
                     let f = bvh2.nodes[members[i]].first as usize;
-                    members[i] = f;
-                    members[len] = f + 1;
+                    (members[i], members[len]) = (f, f + 1);
+                    (area[i], area[len]) = (openable(f), openable(f + 1));
                     len += 1;
                 }
                 for (slot, &m) in members[..len].iter().enumerate() {

@@ -28,8 +28,7 @@ const CELLS: u32 = 1 << 10;
 const CHUNK: usize = 4096;
 
 /// Spreads the low 10 bits of `v` to every third bit (bit `i` to bit `3i`).
-#[inline(always)]
-fn spread(v: u32) -> u32 {
+const fn spread(v: u32) -> u32 {
     let mut x = v & 0x3ff;
     x = (x | (x << 16)) & 0x0300_00ff;
     x = (x | (x << 8)) & 0x0300_f00f;
@@ -37,11 +36,23 @@ fn spread(v: u32) -> u32 {
     (x | (x << 2)) & 0x0924_9249
 }
 
+/// [`spread`] of every cell coordinate (4 KiB): three loads per code instead of 36 shifts and
+/// masks.
+static SPREAD: [u32; CELLS as usize] = {
+    let mut t = [0u32; CELLS as usize];
+    let mut i = 0;
+    while i < CELLS as usize {
+        t[i] = spread(i as u32);
+        i += 1;
+    }
+    t
+};
+
 /// The Morton code of grid cell `(x, y, z)` (each below [`CELLS`]): x in the top bit of each
 /// triple.
 #[inline(always)]
 fn interleave(x: u32, y: u32, z: u32) -> u32 {
-    (spread(x) << 2) | (spread(y) << 1) | spread(z)
+    (SPREAD[x as usize] << 2) | (SPREAD[y as usize] << 1) | SPREAD[z as usize]
 }
 
 /// Builds the tree over primitives with boxes `refs` (at least one), whose boxes are bounded by
@@ -67,8 +78,11 @@ pub(super) fn build(refs: &[Box3], bounds: Box3, cbounds: Box3) -> Bvh2 {
         keys.extend(refs.iter().enumerate().map(key));
     }
     radix_sort_codes(&mut keys);
-    let prims: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
-    let codes: Vec<u32> = keys.iter().map(|&k| (k >> 32) as u32).collect();
+    let (mut prims, mut codes) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for &k in &keys {
+        prims.push(k as u32);
+        codes.push((k >> 32) as u32);
+    }
     drop(keys);
 
     // Topology, depth first: (node, range of the sorted list).
@@ -96,24 +110,36 @@ pub(super) fn build(refs: &[Box3], bounds: Box3, cbounds: Box3) -> Bvh2 {
         work.push((first + 1, mid, end));
         work.push((first, start, mid));
     }
-    // Boxes bottom-up: children come after their parent, so one backward sweep sees every child
-    // before its parent.
-    for i in (0..nodes.len()).rev() {
-        let node = nodes[i];
-        let mut b = Box3::EMPTY;
+    node_boxes(&mut nodes, &prims, refs);
+    Bvh2 { nodes, prims }
+}
+
+/// Sets every node's box: the leaves' from their primitives (in parallel: the scattered reads of
+/// the primitive boxes are most of the work), then the inner nodes' from their children in one
+/// backward sweep (children come after their parent).
+fn node_boxes(nodes: &mut [Bvh2Node], prims: &[u32], refs: &[Box3]) {
+    use rayon::prelude::*;
+    let leaf_box = |node: &mut Bvh2Node| {
         if node.count > 0 {
+            let mut b = Box3::EMPTY;
             for &p in &prims[node.first as usize..][..node.count as usize] {
                 b.grow(&refs[p as usize]);
             }
-        } else {
-            for c in [&nodes[node.first as usize], &nodes[node.first as usize + 1]] {
-                b.grow(&Box3 { min: c.min, max: c.max });
-            }
+            (node.min, node.max) = (b.min, b.max);
         }
-        nodes[i].min = b.min;
-        nodes[i].max = b.max;
+    };
+    if nodes.len() > 2 * CHUNK {
+        nodes.par_chunks_mut(CHUNK).for_each(|chunk| chunk.iter_mut().for_each(leaf_box));
+    } else {
+        nodes.iter_mut().for_each(leaf_box);
     }
-    Bvh2 { nodes, prims }
+    for i in (0..nodes.len()).rev() {
+        let node = nodes[i];
+        if node.count == 0 {
+            let (l, r) = (&nodes[node.first as usize], &nodes[node.first as usize + 1]);
+            (nodes[i].min, nodes[i].max) = (l.min.min(r.min), l.max.max(r.max));
+        }
+    }
 }
 
 /// Where to split a sorted run of codes (more than [`LEAF_SIZE`]): before the first code that
