@@ -509,6 +509,19 @@ mod avx2 {
             _mm256_storeu_si256(dst.as_mut_ptr().cast(), blocks);
             return;
         }
+        if n == 4 {
+            // BC5: 8 bytes per block at `stride` apart, straight from the two halves.
+            let dst = &mut out[bx * stride + offset..(bx + 3) * stride + offset + 8];
+            let (a, b) = (_mm256_castsi256_si128(blocks), _mm256_extracti128_si256::<1>(blocks));
+            let base = dst.as_mut_ptr();
+            // SAFETY: `dst` spans blocks bx..bx + 4 (8 bytes each at `stride`).
+            let at = |k: usize| base.add(k * stride);
+            _mm_storel_epi64(at(0).cast(), a);
+            _mm_storel_epi64(at(1).cast(), _mm_unpackhi_epi64(a, a));
+            _mm_storel_epi64(at(2).cast(), b);
+            _mm_storel_epi64(at(3).cast(), _mm_unpackhi_epi64(b, b));
+            return;
+        }
         let mut b = [0u8; 32];
         _mm256_storeu_si256(b.as_mut_ptr().cast(), blocks);
         for k in 0..n {
@@ -516,9 +529,39 @@ mod avx2 {
         }
     }
 
-    /// See `super::encode_row`: groups of 8 blocks (32 texel columns); in the last group, pairs
-    /// that reach past the right edge are read from a buffer with the last column replicated,
-    /// and pairs past the last block repeat the group's first (and are not stored).
+    /// The values of the group of blocks `8g ..` that reaches past the right edge: pairs that
+    /// reach past it are read from a buffer with the last column replicated, and pairs past the
+    /// last block repeat the group's first.
+    #[inline(never)]
+    #[cold]
+    #[target_feature(enable = "avx2")]
+    unsafe fn edge_group(rows: &[*const u8; 4], w: usize, g: usize, masks: &[__m256i; 4]) -> [__m256i; 4] {
+        let bw = w.div_ceil(4);
+        let mut buf = [[0u8; 32]; 4];
+        let mut v = [_mm256_setzero_si256(); 4];
+        for i in 0..4 {
+            let bx = g * 8 + 2 * i;
+            if bx >= bw {
+                v[i] = v[0];
+            } else if bx * 4 + 8 <= w {
+                // SAFETY: texels bx·4 .. bx·4 + 8 of each row are inside the image.
+                v[i] = gather(rows.map(|r| r.add(bx * 16)), masks);
+            } else {
+                for (ty, b) in buf.iter_mut().enumerate() {
+                    for t in 0..8 {
+                        let x = (bx * 4 + t).min(w - 1);
+                        std::ptr::copy_nonoverlapping(rows[ty].add(x * 4), b[t * 4..].as_mut_ptr(), 4);
+                    }
+                }
+                v[i] = gather([0, 1, 2, 3].map(|ty| buf[ty].as_ptr()), masks);
+            }
+        }
+        v
+    }
+
+    /// See `super::encode_row`: groups of 8 blocks (32 texel columns); the last group, when it
+    /// reaches past the right edge, is read by [`edge_group`] and stores only the blocks inside.
+    /// (One `encode_group` call site, so that it is inlined into the loop.)
     #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn encode_row<const MODE: u8>(
@@ -538,38 +581,16 @@ mod avx2 {
             let y = (by * 4 + ty).min(h - 1);
             *row = rgba[y * w * 4..(y + 1) * w * 4].as_ptr();
         }
-        let mut buf = [[0u8; 32]; 4];
-        let zero = _mm256_setzero_si256();
-        // Whole groups: 32 texel columns inside the image.
+        // Whole groups (32 texel columns inside the image) first.
         let whole = w / 32;
-        for g in 0..whole {
-            // SAFETY: texels 32g .. 32g + 32 of each row are inside the image.
-            let at = |i: usize| rows.map(|r| r.add(g * 128 + i * 32));
-            let v =
-                [gather(at(0), &masks), gather(at(1), &masks), gather(at(2), &masks), gather(at(3), &masks)];
-            let r = encode_group::<MODE>(&v);
-            store(out, stride, offset, g * 8, r[0], 4);
-            store(out, stride, offset, g * 8 + 4, r[1], 4);
-        }
-        for g in whole..bw.div_ceil(8) {
-            let mut v = [zero; 4];
-            for i in 0..4 {
-                let bx = g * 8 + 2 * i;
-                if bx >= bw {
-                    v[i] = v[0];
-                } else if bx * 4 + 8 <= w {
-                    // SAFETY: texels bx·4 .. bx·4 + 8 of each row are inside the image.
-                    v[i] = gather(rows.map(|r| r.add(bx * 16)), &masks);
-                } else {
-                    for (ty, b) in buf.iter_mut().enumerate() {
-                        for t in 0..8 {
-                            let x = (bx * 4 + t).min(w - 1);
-                            std::ptr::copy_nonoverlapping(rows[ty].add(x * 4), b[t * 4..].as_mut_ptr(), 4);
-                        }
-                    }
-                    v[i] = gather([0, 1, 2, 3].map(|ty| buf[ty].as_ptr()), &masks);
-                }
-            }
+        for g in 0..bw.div_ceil(8) {
+            let v = if g < whole {
+                // SAFETY: texels 32g .. 32g + 32 of each row are inside the image.
+                let at = |i: usize| rows.map(|r| r.add(g * 128 + i * 32));
+                [gather(at(0), &masks), gather(at(1), &masks), gather(at(2), &masks), gather(at(3), &masks)]
+            } else {
+                edge_group(&rows, w, g, &masks)
+            };
             let r = encode_group::<MODE>(&v);
             for (j, &r) in r.iter().enumerate() {
                 let bx = g * 8 + 4 * j;
