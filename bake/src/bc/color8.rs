@@ -5,14 +5,19 @@
 //! blocks. Per block (ISPC's BC1 kernel and van Waveren's "Real-Time DXT Compression" follow
 //! the same outline):
 //!
-//! 1. mean and covariance of the 16 texels, principal axis by power iteration;
-//! 2. start endpoints: the extreme projections on the axis, rounded to 5:6:5;
+//! 1. mean and covariance of the 16 texels, principal axis by power iteration, and the
+//!    texels' projections on it;
+//! 2. start endpoints: `fast`: the extreme projections, rounded to 5:6:5; `normal`: the
+//!    least-squares endpoints for each texel's rounded position (0–3) between the extreme
+//!    projections, rounded (where that lowers the closed-form error for those positions);
 //! 3. indices by projecting each texel on the segment between the two *expanded* endpoints
 //!    (the four colours of the 4-colour palette lie on that segment, evenly spaced, so the
 //!    nearest of them is the rounded position), and the candidate's squared error from the
 //!    same sums, in closed form;
-//! 4. `refines` times: least-squares endpoints for those indices, rounded to 5:6:5, indexed
-//!    again; the new endpoints are kept only where their error is lower.
+//! 4. one refit: least-squares endpoints for those indices, rounded to 5:6:5. `fast` indexes
+//!    them again and keeps them where the error is lower; `normal` keeps them where their
+//!    closed-form error *with the same indices* is lower and then indexes them (which can
+//!    only lower it further), see [`kernel_normal`].
 //!
 //! Only opaque 4-colour blocks are coded here. Constant blocks (exact single-colour tables)
 //! and BC1 blocks with texels under the alpha cutoff (3-colour mode) go to the scalar
@@ -28,8 +33,8 @@
 //! same bits. The build is chosen at run time ([`wide_kernel_available`],
 //! [`wide16_available`]).
 //!
-//! Cost (`time_kernel` on a photo, loaded 2-core EPYC): `normal` ~25 ns/block AVX-512, ~34
-//! AVX2, ~90 portable; `fast` ~19 / ~26.
+//! Cost (`time_kernel` on a photo, loaded 2-core EPYC): `normal` ~23 ns/block AVX-512, ~31
+//! AVX2; `fast` ~20 / ~26.
 
 use super::bc1::{encode_color, ColorMode};
 use super::Quality;
@@ -657,7 +662,8 @@ mod avx512 {
         }
     }
 
-    /// Encodes the blocks of two lane groups (`a`'s lanes first) with `refines` refits.
+    /// Encodes the blocks of two lane groups (`a`'s lanes first), `refines` as for
+    /// `super::kernel`.
     ///
     /// # Safety
     /// The CPU must have AVX-512F (and AVX2).
@@ -690,9 +696,11 @@ const WORD: [f32; 3] = [2048.0, 32.0, 1.0];
 /// A candidate: endpoints (c0 with the larger word), indices and error, per lane.
 #[derive(Clone, Copy)]
 struct Cand<L: Lane> {
-    /// 5:6:5 words of c0 and c1 (as floats, exact), `c0 >= c1`.
+    /// 5:6:5 words of c0 and c1 (as floats, exact), `c0 >= c1`, and their fields.
     w0: L,
     w1: L,
+    q0: [L; 3],
+    q1: [L; 3],
     /// Position of each texel on c0 → c1, `0..=3`.
     pos: [L; 16],
     /// Squared error (up to float rounding; the same bits in every build).
@@ -728,7 +736,41 @@ fn evaluate<L: Lane>(x: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L;
     let swap = wa.lt(wb);
     let q0 = v3(|k| L::select(swap, qb[k], qa[k]));
     let q1 = v3(|k| L::select(swap, qa[k], qb[k]));
-    // Expanded endpoints and the segment c0 → c1.
+    let seg = segment(q0, q1);
+    let zero = L::splat(0.0);
+    let (mut sk, mut skk) = (zero, zero);
+    let mut gx = [zero; 3];
+    let mut pos = [zero; 16];
+    for t in 0..16 {
+        let k = position(x[t], &seg);
+        pos[t] = k;
+        // Exact integers (positions 0–3, texels 0–255), fused or not.
+        sk = sk + k;
+        skk = k.mul_add_exact(k, skk);
+        gx[0] = k.mul_add_exact(x[t][0], gx[0]);
+        gx[1] = k.mul_add_exact(x[t][1], gx[1]);
+        gx[2] = k.mul_add_exact(x[t][2], gx[2]);
+    }
+    // Σ k (x − mean), exact: mean · Σk is a multiple of 1/16 below 2^14.
+    let g = v3(|k| gx[k] - mean[k] * sk);
+    let err = error(var, mean, seg.e0, seg.d, seg.dd, sk, skk, g);
+    Cand { w0: L::select(swap, wb, wa), w1: L::select(swap, wa, wb), q0, q1, pos, err, sk, skk, g }
+}
+
+/// The segment c0 → c1 of fields `q0`, `q1` and how texels are indexed on it.
+#[derive(Clone, Copy)]
+struct Segment<L: Lane> {
+    /// Expanded c0, and c1 − c0, |c1 − c0|².
+    e0: [L; 3],
+    d: [L; 3],
+    dd: L,
+    /// Position of `x`: `x · ds + off`, rounded down.
+    ds: [L; 3],
+    off: L,
+}
+
+#[inline(always)]
+fn segment<L: Lane>(q0: [L; 3], q1: [L; 3]) -> Segment<L> {
     let e0 = v3(|k| q0[k] * L::splat(TO_VALUE[k]));
     let d = v3(|k| q1[k] * L::splat(TO_VALUE[k]) - e0[k]);
     let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -738,69 +780,90 @@ fn evaluate<L: Lane>(x: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L;
     let step = L::select(zero.lt(dd), L::splat(3.0) / dd, zero);
     let ds = v3(|k| d[k] * step);
     let off = L::splat(0.5) - (e0[0] * ds[0] + e0[1] * ds[1] + e0[2] * ds[2]);
-    let three = L::splat(3.0);
-    let (mut sk, mut skk) = (zero, zero);
-    let mut gx = [zero; 3];
-    let mut pos = [zero; 16];
-    for t in 0..16 {
-        let x = x[t];
-        let k = (x[0] * ds[0] + x[1] * ds[1] + x[2] * ds[2] + off).max(zero).min(three).floor_clamped();
-        pos[t] = k;
-        // Exact integers (positions 0–3, texels 0–255), fused or not.
-        sk = sk + k;
-        skk = k.mul_add_exact(k, skk);
-        gx[0] = k.mul_add_exact(x[0], gx[0]);
-        gx[1] = k.mul_add_exact(x[1], gx[1]);
-        gx[2] = k.mul_add_exact(x[2], gx[2]);
-    }
-    // Σ k (x − mean), exact: mean · Σk is a multiple of 1/16 below 2^14.
-    let g = v3(|k| gx[k] - mean[k] * sk);
-    // Σ |x − (c0 + d k/3)|² = Σ |xc − e0c|² − 2/3 Σ k (xc − e0c)·d + |d|²/9 Σ k², with xc and
-    // e0c relative to the mean: Σ |xc − e0c|² = var + 16 |e0c|² (Σ xc = 0) and
-    // Σ k (xc − e0c)·d = g·d − e0c·d Σ k.
+    Segment { e0, d, dd, ds, off }
+}
+
+/// The nearest palette position (0–3) of texel `x` on `seg`.
+#[inline(always)]
+fn position<L: Lane>(x: [L; 3], seg: &Segment<L>) -> L {
+    let (zero, three, ds) = (L::splat(0.0), L::splat(3.0), seg.ds);
+    (x[0] * ds[0] + x[1] * ds[1] + x[2] * ds[2] + seg.off).max(zero).min(three).floor_clamped()
+}
+
+/// [`error`] for the endpoints of fields `qa` (position 0) and `qb` (position 3).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn error_for<L: Lane>(var: L, mean: [L; 3], qa: [L; 3], qb: [L; 3], sk: L, skk: L, g: [L; 3]) -> L {
+    let e0 = v3(|k| qa[k] * L::splat(TO_VALUE[k]));
+    let d = v3(|k| qb[k] * L::splat(TO_VALUE[k]) - e0[k]);
+    let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    error(var, mean, e0, d, dd, sk, skk, g)
+}
+
+/// Σ |x − (e0 + d k/3)|² over the texels for positions `k` with the sums Σk = `sk`,
+/// Σk² = `skk`, Σ k (x − mean) = `g`, and the texels' Σ |x − mean|² = `var`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn error<L: Lane>(var: L, mean: [L; 3], e0: [L; 3], d: [L; 3], dd: L, sk: L, skk: L, g: [L; 3]) -> L {
+    // = Σ |xc − e0c|² − 2/3 Σ k (xc − e0c)·d + |d|²/9 Σ k², with xc and e0c relative to the
+    // mean: Σ |xc − e0c|² = var + 16 |e0c|² (Σ xc = 0) and Σ k (xc − e0c)·d = g·d − e0c·d Σ k.
     let e0c = v3(|k| e0[k] - mean[k]);
     let e00 = e0c[0] * e0c[0] + e0c[1] * e0c[1] + e0c[2] * e0c[2];
     let e0d = e0c[0] * d[0] + e0c[1] * d[1] + e0c[2] * d[2];
     let skp = g[0] * d[0] + g[1] * d[1] + g[2] * d[2] - e0d * sk;
-    let err = var + L::splat(16.0) * e00 - L::splat(2.0 / 3.0) * skp + dd * L::splat(1.0 / 9.0) * skk;
-    Cand { w0: L::select(swap, wb, wa), w1: L::select(swap, wa, wb), pos, err, sk, skk, g }
+    var + L::splat(16.0) * e00 - L::splat(2.0 / 3.0) * skp + dd * L::splat(1.0 / 9.0) * skk
 }
 
-/// Least-squares endpoints for a candidate's indices (relative to the mean), and whether
-/// the system is regular (not every texel at one position).
+/// Least-squares endpoints (relative to the mean) for positions `k` with Σk = `sk`,
+/// Σk² = `skk` and Σ k (x − mean) = `g`: the endpoint of weight (3 − k)/3, the one of
+/// weight k/3, and whether the system is regular (not every texel at one position).
 #[inline(always)]
-fn least_squares<L: Lane>(c: &Cand<L>) -> ([L; 3], [L; 3], L::Mask) {
+fn least_squares<L: Lane>(sk: L, skk: L, g: [L; 3]) -> ([L; 3], [L; 3], L::Mask) {
     // Weights of c0 and c1 are (3 − k)/3 and k/3; with α = 3 − k, β = k (integers):
-    let aa = L::splat(144.0) - L::splat(6.0) * c.sk + c.skk;
-    let bb = c.skk;
-    let ab = L::splat(3.0) * c.sk - c.skk;
+    let aa = L::splat(144.0) - L::splat(6.0) * sk + skk;
+    let bb = skk;
+    let ab = L::splat(3.0) * sk - skk;
     let det = aa * bb - ab * ab;
     let ok = L::splat(0.5).lt(det);
     let scale = L::select(ok, L::splat(3.0) / det, L::splat(0.0));
     // Σ α xc = −g and Σ β xc = g (Σ xc = 0).
     let (sa, sb) = ((bb + ab) * scale, (aa + ab) * scale);
     let zero = L::splat(0.0);
-    let fa = v3(|k| zero - c.g[k] * sa);
-    let fb = v3(|k| c.g[k] * sb);
+    let fa = v3(|k| zero - g[k] * sa);
+    let fb = v3(|k| g[k] * sb);
     (fa, fb, ok)
 }
 
 /// Encodes the blocks in the lanes of `x` (texel `t`, channel `k`, 0–255): the words c0 ≥ c1
 /// (exact integers) and each texel's position on c0 → c1 (0–3), see [`outputs`]. `refines`
-/// is 1 or 2 (more count as 2).
+/// is 1 (`fast`: [`kernel_fast`]) or 2 (`normal`: [`kernel_normal`]; more count as 2).
 #[inline(always)]
 fn kernel<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
-    // Two copies with a constant refit count: the loop unrolls and the last refit's unused
-    // selections go.
     if refines == 1 {
-        kernel_n(x, 1)
+        kernel_fast(x)
     } else {
-        kernel_n(x, 2)
+        kernel_normal(x)
     }
 }
 
+/// The principal axis of the blocks in the lanes of `x` and the texels on it: what both
+/// qualities start from.
+#[derive(Clone, Copy)]
+struct Axis<L: Lane> {
+    /// The texels' mean and Σ |x − mean|².
+    mean: [L; 3],
+    var: L,
+    /// The 5:6:5 fields of the extreme projections on the axis (the larger one first).
+    qa: [L; 3],
+    qb: [L; 3],
+    /// Each texel's projection `x · axis` (an unnormalised axis) and their extremes.
+    p: [L; 16],
+    lo: L,
+    hi: L,
+}
+
 #[inline(always)]
-fn kernel_n<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
+fn principal_axis<L: Lane>(x: &[[L; 3]; 16]) -> Axis<L> {
     let zero = L::splat(0.0);
     // Σ x and Σ x_i x_j: integers below 16 · 255² < 2^20, exact in any order, fused or not.
     let mut sum = [zero; 3];
@@ -852,46 +915,116 @@ fn kernel_n<L: Lane>(x: &[[L; 3]; 16], refines: usize) -> (L, L, [L; 16]) {
     let axis = v3(|k| L::select(ok, v[k] * inv, L::splat(1.0)));
     let inv_len2 = L::splat(1.0) / norm(axis);
     let (mut lo, mut hi) = (L::splat(f32::INFINITY), L::splat(f32::NEG_INFINITY));
+    let mut p = [zero; 16];
     for t in 0..16 {
-        let p = x[t][0] * axis[0] + x[t][1] * axis[1] + x[t][2] * axis[2];
-        lo = lo.min(p);
-        hi = hi.max(p);
+        p[t] = x[t][0] * axis[0] + x[t][1] * axis[1] + x[t][2] * axis[2];
+        lo = lo.min(p[t]);
+        hi = hi.max(p[t]);
     }
     // Extreme projections relative to the mean's, over |axis|².
     let pm = mean[0] * axis[0] + mean[1] * axis[1] + mean[2] * axis[2];
-    let (lo, hi) = ((lo - pm) * inv_len2, (hi - pm) * inv_len2);
+    let (lo_c, hi_c) = ((lo - pm) * inv_len2, (hi - pm) * inv_len2);
     let var = cov[0] + cov[3] + cov[5];
-    let qa = quantize(v3(|k| mean[k] + axis[k] * hi));
-    let qb = quantize(v3(|k| mean[k] + axis[k] * lo));
-    let mut best = evaluate(x, var, mean, qa, qb);
-    for i in 0..refines {
-        let (fa, fb, ok) = least_squares(&best);
-        let qa = quantize(v3(|k| mean[k] + fa[k]));
-        let qb = quantize(v3(|k| mean[k] + fb[k]));
-        // Where a lane's refit lands on its current endpoints (or is singular), evaluating it
-        // again cannot win (the same error, not below itself); when that holds in every lane
-        // nothing changes, in this refit or any later one (the same inputs): stop. Exact.
-        let (wa, wb) = (word(qa), word(qb));
-        let moved = (wa.max(wb) - best.w0).abs() + (wa.min(wb) - best.w1).abs();
-        if L::select(ok, moved, L::splat(0.0)).all_zero() {
-            break;
-        }
-        let c = evaluate(x, var, mean, qa, qb);
-        let take = L::and(ok, c.err.lt(best.err));
-        best.w0 = L::select(take, c.w0, best.w0);
-        best.w1 = L::select(take, c.w1, best.w1);
-        for t in 0..16 {
-            best.pos[t] = L::select(take, c.pos[t], best.pos[t]);
-        }
-        if i + 1 < refines {
-            // The next refit's inputs.
-            best.err = L::select(take, c.err, best.err);
-            best.sk = L::select(take, c.sk, best.sk);
-            best.skk = L::select(take, c.skk, best.skk);
-            best.g = v3(|k| L::select(take, c.g[k], best.g[k]));
-        }
+    let qa = quantize(v3(|k| mean[k] + axis[k] * hi_c));
+    let qb = quantize(v3(|k| mean[k] + axis[k] * lo_c));
+    Axis { mean, var, qa, qb, p, lo, hi }
+}
+
+/// `fast`: the extreme projections on the principal axis, rounded to 5:6:5 and indexed, then
+/// one refit (least-squares endpoints for those indices, indexed again, kept where better).
+#[inline(always)]
+fn kernel_fast<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
+    let Axis { mean, var, qa, qb, .. } = principal_axis(x);
+    let best = evaluate(x, var, mean, qa, qb);
+    let (fa, fb, ok) = least_squares(best.sk, best.skk, best.g);
+    let qa = quantize(v3(|k| mean[k] + fa[k]));
+    let qb = quantize(v3(|k| mean[k] + fb[k]));
+    // Where a lane's refit lands on its current endpoints (or is singular), evaluating it
+    // cannot win (the same error, not below itself); when that holds in every lane: done.
+    let (wa, wb) = (word(qa), word(qb));
+    let moved = (wa.max(wb) - best.w0).abs() + (wa.min(wb) - best.w1).abs();
+    if L::select(ok, moved, L::splat(0.0)).all_zero() {
+        return (best.w0, best.w1, best.pos);
     }
-    (best.w0, best.w1, best.pos)
+    let c = evaluate(x, var, mean, qa, qb);
+    let take = L::and(ok, c.err.lt(best.err));
+    (L::select(take, c.w0, best.w0), L::select(take, c.w1, best.w1), sixteen_select(take, &c.pos, &best.pos))
+}
+
+/// `[m ? a[t] : b[t]]`.
+#[inline(always)]
+fn sixteen_select<L: Lane>(m: L::Mask, a: &[L; 16], b: &[L; 16]) -> [L; 16] {
+    let mut r = *b;
+    for t in 0..16 {
+        r[t] = L::select(m, a[t], b[t]);
+    }
+    r
+}
+
+/// `normal`: a range fit and a refit.
+/// 1. Each texel's position (0–3) on the principal axis between its extreme projections,
+///    rounded (the 4-colour palette of the unrounded extremes), and the least-squares
+///    endpoints for those positions, rounded to 5:6:5 and indexed (the extremes themselves
+///    where every texel has one position).
+/// 2. The least-squares endpoints for those indices, rounded, are kept where their error
+///    with the same indices (closed form, no pass over the texels) is lower, and then
+///    indexed again: nearest indices can only lower that error further.
+///
+/// On the photos of the benchmark this is 0.02–0.06 dB above the former `normal` (`fast`
+/// with a second refit) and costs about one index pass less.
+#[inline(always)]
+fn kernel_normal<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
+    let zero = L::splat(0.0);
+    let Axis { mean, var, qa, qb, p, lo, hi } = principal_axis(x);
+    // Positions from the `hi` end (0) to the `lo` end (3).
+    let span = hi - lo;
+    let scale = L::select(zero.lt(span), L::splat(3.0) / span, zero);
+    let off = hi * scale + L::splat(0.5);
+    let three = L::splat(3.0);
+    let (mut sk, mut skk) = (zero, zero);
+    let mut gx = [zero; 3];
+    for t in 0..16 {
+        let k = (off - p[t] * scale).max(zero).min(three).floor_clamped();
+        // Exact integers, fused or not.
+        sk = sk + k;
+        skk = k.mul_add_exact(k, skk);
+        gx[0] = k.mul_add_exact(x[t][0], gx[0]);
+        gx[1] = k.mul_add_exact(x[t][1], gx[1]);
+        gx[2] = k.mul_add_exact(x[t][2], gx[2]);
+    }
+    let g = v3(|k| gx[k] - mean[k] * sk);
+    let (fa, fb, ok) = least_squares(sk, skk, g);
+    let (fa, fb) = (quantize(v3(|k| mean[k] + fa[k])), quantize(v3(|k| mean[k] + fb[k])));
+    // The rounded least-squares endpoints where their error for these positions is lower than
+    // the rounded extremes' (closed form).
+    let ok =
+        L::and(ok, error_for(var, mean, fa, fb, sk, skk, g).lt(error_for(var, mean, qa, qb, sk, skk, g)));
+    let qa = v3(|k| L::select(ok, fa[k], qa[k]));
+    let qb = v3(|k| L::select(ok, fb[k], qb[k]));
+    let best = evaluate(x, var, mean, qa, qb);
+    // 2: the refit's error with `best`'s positions (measured from `qa`, its least-squares
+    // weight 3 − k).
+    let (fa, fb, ok) = least_squares(best.sk, best.skk, best.g);
+    let qa = quantize(v3(|k| mean[k] + fa[k]));
+    let qb = quantize(v3(|k| mean[k] + fb[k]));
+    let err = error_for(var, mean, qa, qb, best.sk, best.skk, best.g);
+    let take = L::and(ok, err.lt(best.err));
+    if L::select(take, L::splat(1.0), zero).all_zero() {
+        return (best.w0, best.w1, best.pos);
+    }
+    let (wa, wb) = (word(qa), word(qb));
+    let swap = wa.lt(wb);
+    let w0 = L::select(take, L::select(swap, wb, wa), best.w0);
+    let w1 = L::select(take, L::select(swap, wa, wb), best.w1);
+    let q0 = v3(|k| L::select(take, L::select(swap, qb[k], qa[k]), best.q0[k]));
+    let q1 = v3(|k| L::select(take, L::select(swap, qa[k], qb[k]), best.q1[k]));
+    // Where not taken this gives `best`'s positions again (the same segment and arithmetic).
+    let seg = segment(q0, q1);
+    let mut pos = [zero; 16];
+    for t in 0..16 {
+        pos[t] = position(x[t], &seg);
+    }
+    (w0, w1, pos)
 }
 
 /// The kernel's result as four exact integers per lane: the words c0, c1 and the low and
@@ -927,7 +1060,8 @@ fn pack(o: [f32; 4]) -> [u8; 8] {
     [a, b, c, d, e, f, g, h]
 }
 
-/// Refits of each quality (`best` is not coded here).
+/// The kernel's `refines` argument of each quality: 1 `fast`, 2 `normal` (`best` is not coded
+/// here).
 fn refines(quality: Quality) -> usize {
     match quality {
         Quality::Fast => 1,
@@ -1264,7 +1398,8 @@ mod tests {
     }
 
     #[test]
-    fn blocks_are_four_colour_with_nearest_indices_and_refits_help() {
+    fn blocks_are_four_colour_with_nearest_indices_and_normal_beats_fast() {
+        let (mut sum_fast, mut sum_normal) = (0.0, 0.0);
         for px in test_blocks() {
             let fast = encode_block_reference(&px, Quality::Fast);
             let normal = encode_block_reference(&px, Quality::Normal);
@@ -1285,8 +1420,14 @@ mod tests {
                     assert!(got <= min + 1e-2 * (1.0 + min), "texel {t}: {got} vs {min} in {px:?}");
                 }
             }
-            assert!(block_error(&px, &normal) <= block_error(&px, &fast) + 1e-2, "{px:?}");
+            // `normal` is not `fast` plus work (another start), so not better on every block:
+            // on these 400 it is 1.8 % lower in all, and at most 1.30× `fast`'s on one block.
+            let (ef, en) = (block_error(&px, &fast), block_error(&px, &normal));
+            assert!(en <= 1.5 * ef + 1.0, "normal {en} fast {ef} {px:?}");
+            sum_fast += ef as f64;
+            sum_normal += en as f64;
         }
+        assert!(sum_normal < 0.99 * sum_fast, "normal {sum_normal} fast {sum_fast}");
     }
 
     #[test]
