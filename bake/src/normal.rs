@@ -290,6 +290,10 @@ struct Tracer<'a> {
     front: f32,
     back: f32,
     opts: &'a NormalBakeOptions,
+    /// Whether tiles run the x86-64-v3 copy ([`crate::ray::wide_kernel_available`]).
+    wide: bool,
+    /// Whether the eight-lane shading applies (tangent space, with high normals).
+    lanes8: bool,
 }
 
 /// What one sample found.
@@ -567,23 +571,76 @@ struct TexelOut {
 /// baseline copy.
 fn bake_tile(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
     #[cfg(target_arch = "x86_64")]
-    if crate::ray::wide_kernel_available() {
-        // SAFETY: the CPU supports every feature the function is compiled with (checked above).
+    if tracer.wide {
+        // SAFETY: `wide` is only set when the CPU supports every feature the function is
+        // compiled with.
         return unsafe { bake_tile_x86_64_v3(tracer, raster, i, width) };
     }
-    bake_tile_portable(tracer, raster, i, width)
+    bake_tile_impl::<false>(tracer, raster, i, width)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
 unsafe fn bake_tile_x86_64_v3(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
-    bake_tile_portable(tracer, raster, i, width)
+    bake_tile_impl::<true>(tracer, raster, i, width)
+}
+
+/// The texel of samples `k..end` (all of one texel) from their rays' results.
+#[inline(always)]
+fn texel_out(
+    tracer: &Tracer,
+    samples: &[TexelSample],
+    traced: &[Traced],
+    k: usize,
+    end: usize,
+    width: usize,
+) -> TexelOut {
+    let (x, y) = (samples[k].x, samples[k].y);
+    let mut sum = Vec3::ZERO;
+    let (mut missed, mut degenerate, mut hits) = (0u32, 0u32, 0u32);
+    let mut height = 0.0f32;
+    for (s, t) in samples[k..end].iter().zip(&traced[k..end]) {
+        let r = tracer.shade(s, t);
+        sum += r.value;
+        if r.hit {
+            hits += 1;
+            height += r.height;
+        } else {
+            missed += 1;
+        }
+        degenerate += r.degenerate as u32;
+    }
+    let count = (end - k) as u32;
+    let rgb = if hits == 0 && tracer.opts.miss_color.is_some() {
+        tracer.opts.miss_color.unwrap_or_default()
+    } else {
+        let fallback = if tracer.opts.object_space { samples[k].normal } else { Vec3::Z };
+        let mut v = sum.try_normalize().unwrap_or(fallback);
+        if tracer.opts.y_down && !tracer.opts.object_space {
+            v.y = -v.y;
+        }
+        (v * 0.5 + Vec3::splat(0.5)).to_array()
+    };
+    TexelOut {
+        index: y as usize * width + x as usize,
+        rgb,
+        missed_fraction: missed as f32 / count as f32,
+        height: if hits > 0 { height / hits as f32 } else { 0.0 },
+        samples: count,
+        missed,
+        degenerate,
+    }
 }
 
 // Plain loops, no closures: a closure would be a function of its own, compiled without the
-// caller's target features.
+// caller's target features. `WIDE`: inlined into `bake_tile_x86_64_v3` (AVX2 available).
 #[inline(always)]
-fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
+fn bake_tile_impl<const WIDE: bool>(
+    tracer: &Tracer,
+    raster: &Rasterizer,
+    i: usize,
+    width: usize,
+) -> Vec<TexelOut> {
     let samples = raster.rasterize_tile_inline(i);
     // All rays first, then all shading: the shading of one sample (normalisations, the frame
     // inverse: chains of square roots and divisions) does not wait for its ray's traversal, so
@@ -592,6 +649,37 @@ fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usi
     let mut traced = Vec::with_capacity(samples.len());
     tracer.trace_all(&samples, &mut traced);
     let mut out = Vec::with_capacity(samples.len());
+    #[cfg(target_arch = "x86_64")]
+    if WIDE && tracer.lanes8 && raster.supersample() == 1 {
+        // One sample per texel: eight texels at a time on AVX2 lanes, the same bits as
+        // `texel_out`; lanes that need a fallback (misses, degenerate frames, vanishing
+        // normals) are computed by `texel_out` itself.
+        let mut k = 0;
+        while k < samples.len() {
+            let end = (k + 8).min(samples.len());
+            // SAFETY: `WIDE` runs only on CPUs with AVX2; `tracer.lanes8` checked the meshes.
+            let (mask, rgb) = unsafe { lanes8::shade8(tracer, &samples[k..end], &traced[k..end]) };
+            for j in k..end {
+                if mask >> (j - k) & 1 != 0 {
+                    let s = &samples[j];
+                    out.push(TexelOut {
+                        index: s.y as usize * width + s.x as usize,
+                        rgb: rgb[j - k],
+                        // As `texel_out` computes them for one hitting sample: 0 / 1 and (0 + h) / 1.
+                        missed_fraction: 0.0f32 / 1.0f32,
+                        height: (0.0f32 + traced[j].height) / 1.0f32,
+                        samples: 1,
+                        missed: 0,
+                        degenerate: 0,
+                    });
+                } else {
+                    out.push(texel_out(tracer, &samples, &traced, j, j + 1, width));
+                }
+            }
+            k = end;
+        }
+        return out;
+    }
     let mut k = 0;
     while k < samples.len() {
         let (x, y) = (samples[k].x, samples[k].y);
@@ -599,43 +687,221 @@ fn bake_tile_portable(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usi
         while end < samples.len() && samples[end].x == x && samples[end].y == y {
             end += 1;
         }
-        let mut sum = Vec3::ZERO;
-        let (mut missed, mut degenerate, mut hits) = (0u32, 0u32, 0u32);
-        let mut height = 0.0f32;
-        for (s, t) in samples[k..end].iter().zip(&traced[k..end]) {
-            let r = tracer.shade(s, t);
-            sum += r.value;
-            if r.hit {
-                hits += 1;
-                height += r.height;
-            } else {
-                missed += 1;
-            }
-            degenerate += r.degenerate as u32;
-        }
-        let count = (end - k) as u32;
-        let rgb = if hits == 0 && tracer.opts.miss_color.is_some() {
-            tracer.opts.miss_color.unwrap_or_default()
-        } else {
-            let fallback = if tracer.opts.object_space { samples[k].normal } else { Vec3::Z };
-            let mut v = sum.try_normalize().unwrap_or(fallback);
-            if tracer.opts.y_down && !tracer.opts.object_space {
-                v.y = -v.y;
-            }
-            (v * 0.5 + Vec3::splat(0.5)).to_array()
-        };
-        out.push(TexelOut {
-            index: y as usize * width + x as usize,
-            rgb,
-            missed_fraction: missed as f32 / count as f32,
-            height: if hits > 0 { height / hits as f32 } else { 0.0 },
-            samples: count,
-            missed,
-            degenerate,
-        });
+        out.push(texel_out(tracer, &samples, &traced, k, end, width));
         k = end;
     }
     out
+}
+
+/// Tangent-space shading of eight 1-spp samples at once on AVX2 lanes: every lane performs the
+/// IEEE operations of [`Tracer::shade`] followed by the texel encoding of `bake_tile_impl`, in
+/// the same order (glam's formulas written out lane-wise: products `a * b`, sums left to right,
+/// `1.0 / sqrt` then a multiply to normalise; no FMA), so a lane's result has the same bits.
+#[cfg(target_arch = "x86_64")]
+mod lanes8 {
+    use super::{Traced, Tracer};
+    use crate::raster::TexelSample;
+    use std::arch::x86_64::*;
+
+    type F = __m256;
+
+    /// Three coordinates of eight lanes.
+    #[derive(Clone, Copy)]
+    struct V {
+        x: F,
+        y: F,
+        z: F,
+    }
+
+    // SAFETY for every helper: only called from `shade8`, whose caller guarantees AVX2.
+    #[inline(always)]
+    unsafe fn add(a: F, b: F) -> F {
+        unsafe { _mm256_add_ps(a, b) }
+    }
+    #[inline(always)]
+    unsafe fn sub(a: F, b: F) -> F {
+        unsafe { _mm256_sub_ps(a, b) }
+    }
+    #[inline(always)]
+    unsafe fn mul(a: F, b: F) -> F {
+        unsafe { _mm256_mul_ps(a, b) }
+    }
+    #[inline(always)]
+    unsafe fn splat(v: f32) -> F {
+        unsafe { _mm256_set1_ps(v) }
+    }
+    /// `v * s` (glam `Vec3 * f32`).
+    #[inline(always)]
+    unsafe fn scale(v: V, s: F) -> V {
+        unsafe { V { x: mul(v.x, s), y: mul(v.y, s), z: mul(v.z, s) } }
+    }
+    #[inline(always)]
+    unsafe fn vadd(a: V, b: V) -> V {
+        unsafe { V { x: add(a.x, b.x), y: add(a.y, b.y), z: add(a.z, b.z) } }
+    }
+    /// glam `dot`: `(x·x' + y·y') + z·z'`.
+    #[inline(always)]
+    unsafe fn dot(a: V, b: V) -> F {
+        unsafe { add(add(mul(a.x, b.x), mul(a.y, b.y)), mul(a.z, b.z)) }
+    }
+    /// glam `cross`.
+    #[inline(always)]
+    unsafe fn cross(a: V, b: V) -> V {
+        unsafe {
+            V {
+                x: sub(mul(a.y, b.z), mul(b.y, a.z)),
+                y: sub(mul(a.z, b.x), mul(b.z, a.x)),
+                z: sub(mul(a.x, b.y), mul(b.x, a.y)),
+            }
+        }
+    }
+    /// glam `length`.
+    #[inline(always)]
+    unsafe fn length(a: V) -> F {
+        unsafe { _mm256_sqrt_ps(dot(a, a)) }
+    }
+    /// Lanes where `v` is finite (not NaN, not ±∞).
+    #[inline(always)]
+    unsafe fn finite(v: F) -> F {
+        unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_andnot_ps(splat(-0.0), v), splat(f32::INFINITY)) }
+    }
+    /// glam `try_normalize`: the normalised vector, and the lanes where it is `Some`.
+    #[inline(always)]
+    unsafe fn try_normalize(v: V) -> (V, F) {
+        unsafe {
+            let rcp = _mm256_div_ps(splat(1.0), length(v));
+            let ok = _mm256_and_ps(finite(rcp), _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()));
+            (scale(v, rcp), ok)
+        }
+    }
+    #[inline(always)]
+    unsafe fn ld(a: &[f32; 8]) -> F {
+        unsafe { _mm256_loadu_ps(a.as_ptr()) }
+    }
+    #[inline(always)]
+    unsafe fn vec(a: &[[f32; 8]; 3]) -> V {
+        unsafe { V { x: ld(&a[0]), y: ld(&a[1]), z: ld(&a[2]) } }
+    }
+    /// Lane `j` of each coordinate.
+    #[inline(always)]
+    unsafe fn lanes(v: V) -> [[f32; 8]; 3] {
+        let mut out = [[0.0f32; 8]; 3];
+        unsafe {
+            _mm256_storeu_ps(out[0].as_mut_ptr(), v.x);
+            _mm256_storeu_ps(out[1].as_mut_ptr(), v.y);
+            _mm256_storeu_ps(out[2].as_mut_ptr(), v.z);
+        }
+        out
+    }
+
+    /// The encoded texel colour of `samples[j]` (1 spp, tangent space, a high mesh with
+    /// normals) for every lane `j < samples.len() ≤ 8` whose bit is set in the returned mask:
+    /// lanes that hit and took no fallback (no vanishing interpolated normal, no degenerate
+    /// frame, no zero texel sum). The caller computes the other lanes the scalar way.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `tracer.high` must have normals and `tracer.low` normals and
+    /// tangents, all meshes valid (indices in range).
+    #[inline(always)]
+    pub(super) unsafe fn shade8(
+        tracer: &Tracer,
+        samples: &[TexelSample],
+        traced: &[Traced],
+    ) -> (u32, [[f32; 3]; 8]) {
+        let (high, low) = (tracer.high, tracer.low);
+        let high_normals = high.normals.as_deref().unwrap_or(&[]);
+        let low_normals = low.normals.as_deref().unwrap_or(&[]);
+        let low_tangents = low.tangents.as_deref().unwrap_or(&[]);
+        let count = samples.len().min(traced.len()).min(8);
+        // Gather the lanes' inputs (missed or unused lanes read triangle 0 and are masked out).
+        let mut hit = 0u32;
+        let mut hb = [[0.0f32; 8]; 3];
+        let mut lb = [[0.0f32; 8]; 3];
+        let mut hn = [[[0.0f32; 8]; 3]; 3];
+        let mut ln = [[[0.0f32; 8]; 3]; 3];
+        let mut lt = [[[0.0f32; 8]; 4]; 3];
+        for j in 0..count {
+            let (s, r) = (&samples[j], &traced[j]);
+            if r.triangle == u32::MAX {
+                continue;
+            }
+            hit |= 1 << j;
+            let hi = high.indices[r.triangle as usize];
+            let li = low.indices[s.triangle as usize];
+            for c in 0..3 {
+                hb[c][j] = r.barycentrics[c];
+                lb[c][j] = s.barycentrics[c];
+                let (h, n, t) =
+                    (high_normals[hi[c] as usize], low_normals[li[c] as usize], low_tangents[li[c] as usize]);
+                (hn[c][0][j], hn[c][1][j], hn[c][2][j]) = (h.x, h.y, h.z);
+                (ln[c][0][j], ln[c][1][j], ln[c][2][j]) = (n.x, n.y, n.z);
+                (lt[c][0][j], lt[c][1][j], lt[c][2][j], lt[c][3][j]) = (t.x, t.y, t.z, t.w);
+            }
+        }
+        if hit == 0 {
+            return (0, [[0.0; 3]; 8]);
+        }
+        unsafe {
+            let (hb, lb) = ([ld(&hb[0]), ld(&hb[1]), ld(&hb[2])], [ld(&lb[0]), ld(&lb[1]), ld(&lb[2])]);
+            // High normal: `normals::interpolate` (`(n0·b0 + n1·b1) + n2·b2`, normalised).
+            let h =
+                vadd(vadd(scale(vec(&hn[0]), hb[0]), scale(vec(&hn[1]), hb[1])), scale(vec(&hn[2]), hb[2]));
+            let (world, ok_high) = try_normalize(h);
+            // Frame: `TangentFrame::at` / `TangentFrame::new`.
+            let n =
+                vadd(vadd(scale(vec(&ln[0]), lb[0]), scale(vec(&ln[1]), lb[1])), scale(vec(&ln[2]), lb[2]));
+            let t = vadd(
+                vadd(
+                    scale(V { x: ld(&lt[0][0]), y: ld(&lt[0][1]), z: ld(&lt[0][2]) }, lb[0]),
+                    scale(V { x: ld(&lt[1][0]), y: ld(&lt[1][1]), z: ld(&lt[1][2]) }, lb[1]),
+                ),
+                scale(V { x: ld(&lt[2][0]), y: ld(&lt[2][1]), z: ld(&lt[2][2]) }, lb[2]),
+            );
+            let tw =
+                add(add(mul(ld(&lt[0][3]), lb[0]), mul(ld(&lt[1][3]), lb[1])), mul(ld(&lt[2][3]), lb[2]));
+            let negative = _mm256_cmp_ps::<_CMP_LT_OQ>(tw, _mm256_setzero_ps());
+            let sign = _mm256_blendv_ps(splat(1.0), splat(-1.0), negative);
+            let b = scale(cross(n, t), sign);
+            // `TangentFrame::encode`.
+            let c0 = cross(b, n);
+            let c1 = cross(n, t);
+            let c2 = cross(t, b);
+            let det = dot(t, c0);
+            let sc = mul(mul(length(t), length(b)), length(n));
+            let abs_det = _mm256_andnot_ps(splat(-0.0), det);
+            let ok_frame = _mm256_and_ps(
+                _mm256_and_ps(finite(det), finite(sc)),
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_NEQ_UQ>(sc, _mm256_setzero_ps()),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(abs_det, mul(splat(1e-6), sc)),
+                ),
+            );
+            let inv_det = _mm256_div_ps(splat(1.0), det);
+            let (r0, r1, r2) = (scale(c0, inv_det), scale(c1, inv_det), scale(c2, inv_det));
+            let (ts, ok_ts) = try_normalize(V { x: dot(r0, world), y: dot(r1, world), z: dot(r2, world) });
+            // The texel: `Vec3::ZERO + value`, normalised, +Y flipped for DirectX, `0.5·v + 0.5`.
+            let zero = _mm256_setzero_ps();
+            let (mut tex, ok_tex) =
+                try_normalize(V { x: add(zero, ts.x), y: add(zero, ts.y), z: add(zero, ts.z) });
+            if tracer.opts.y_down {
+                tex.y = _mm256_xor_ps(tex.y, splat(-0.0));
+            }
+            let half = splat(0.5);
+            let rgb = V {
+                x: add(mul(tex.x, half), half),
+                y: add(mul(tex.y, half), half),
+                z: add(mul(tex.z, half), half),
+            };
+            let ok = _mm256_and_ps(_mm256_and_ps(ok_high, ok_frame), _mm256_and_ps(ok_ts, ok_tex));
+            let mask = hit & _mm256_movemask_ps(ok) as u32;
+            let c = lanes(rgb);
+            let mut out = [[0.0f32; 3]; 8];
+            for j in 0..8 {
+                out[j] = [c[0][j], c[1][j], c[2][j]];
+            }
+            (mask, out)
+        }
+    }
 }
 
 fn validate_options(opts: &NormalBakeOptions) -> Result<u32> {
@@ -669,6 +935,18 @@ pub fn bake_normal_map(
     high: &Mesh,
     cage: Option<&Mesh>,
     opts: &NormalBakeOptions,
+) -> Result<NormalBake> {
+    bake_normal_map_with(low, high, cage, opts, true)
+}
+
+/// [`bake_normal_map`]; `wide = false` runs the baseline copy of the per-texel loop even where
+/// the CPU has x86-64-v3 (tests compare the two).
+fn bake_normal_map_with(
+    low: &Mesh,
+    high: &Mesh,
+    cage: Option<&Mesh>,
+    opts: &NormalBakeOptions,
+    wide: bool,
 ) -> Result<NormalBake> {
     let n = validate_options(opts)?;
     low.validate().map_err(|e| Error::Invalid(format!("low mesh: {e}")))?;
@@ -776,8 +1054,22 @@ pub fn bake_normal_map(
     stats.skipped_low_triangles = raster.skipped_triangles();
     let ray_normals = (opts.ray_normals == RayNormals::Averaged && cage.is_none())
         .then(|| crate::normals::smooth_normals(low));
-    let tracer =
-        Tracer { low, cage, high, high_face_normals, groups, low_group, ray_normals, front, back, opts };
+    let lanes8 =
+        !opts.object_space && high.normals.is_some() && low.normals.is_some() && low.tangents.is_some();
+    let tracer = Tracer {
+        low,
+        cage,
+        high,
+        high_face_normals,
+        groups,
+        low_group,
+        ray_normals,
+        front,
+        back,
+        opts,
+        wide: wide && crate::ray::wide_kernel_available(),
+        lanes8,
+    };
     let width = opts.width as usize;
     let per_tile: Vec<Vec<TexelOut>> =
         (0..raster.tile_count()).into_par_iter().map(|i| bake_tile(&tracer, &raster, i, width)).collect();
@@ -858,6 +1150,82 @@ mod tests {
             let baked = bake_normal_map(&low, &high, None, &opts).unwrap();
             assert_eq!(baked.stats.texels_missed, 0, "{hit_selection:?}: {:?}", baked.stats);
             assert!(baked.stats.texels_baked > 200);
+        }
+    }
+
+    /// The x86-64-v3 copy of the per-texel loop (two-ray traversal, eight-lane shading) gives
+    /// the baseline copy's bits, on a bumpy high grid whose vertex normals include zero and
+    /// opposite ones (vanishing interpolations take the fallback), with misses at the border,
+    /// for both Y conventions and with supersampling.
+    #[test]
+    fn wide_and_baseline_texel_loops_agree_bit_for_bit() {
+        use glam::{Vec2, Vec3};
+        let low = Mesh {
+            positions: vec![
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.1),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
+            normals: Some(vec![
+                Vec3::new(0.1, 0.0, 1.0).normalize(),
+                Vec3::Z,
+                Vec3::new(0.0, -0.2, 1.0).normalize(),
+                Vec3::new(-0.1, 0.1, 1.0).normalize(),
+            ]),
+            uvs: Some(vec![
+                Vec2::new(0.0, 1.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(0.0, 0.0),
+            ]),
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..Default::default()
+        };
+        let n = 40u32;
+        let (mut positions, mut normals) = (Vec::new(), Vec::new());
+        for y in 0..=n {
+            for x in 0..=n {
+                let (u, v) = (x as f32 / n as f32 * 0.9 + 0.05, y as f32 / n as f32 * 0.9 + 0.05);
+                positions.push(Vec3::new(u, v, 0.03 * (u * 17.0).sin() * (v * 13.0).cos() + 0.05 * u * v));
+                normals.push(match (x * 7 + y * 3) % 11 {
+                    0 => Vec3::ZERO,
+                    1 => -Vec3::Z,
+                    k => {
+                        Vec3::new((k as f32 * 0.7).sin() * 0.3, (k as f32 * 1.3).cos() * 0.3, 1.0).normalize()
+                    }
+                });
+            }
+        }
+        let mut indices = Vec::new();
+        for y in 0..n {
+            for x in 0..n {
+                let v = |x: u32, y: u32| y * (n + 1) + x;
+                indices.push([v(x, y), v(x + 1, y), v(x + 1, y + 1)]);
+                indices.push([v(x, y), v(x + 1, y + 1), v(x, y + 1)]);
+            }
+        }
+        let high = Mesh { positions, normals: Some(normals), indices, ..Default::default() };
+        for (y_down, samples_per_texel) in [(false, 1), (true, 1), (false, 4)] {
+            let opts = NormalBakeOptions {
+                width: 64,
+                height: 48,
+                samples_per_texel,
+                y_down,
+                height_map: true,
+                max_front: Some(0.2),
+                max_back: Some(0.2),
+                dilate: 2,
+                ..Default::default()
+            };
+            let wide = bake_normal_map_with(&low, &high, None, &opts, true).unwrap();
+            let base = bake_normal_map_with(&low, &high, None, &opts, false).unwrap();
+            let bits = |img: &Image| img.data.iter().map(|v| v.to_bits()).collect::<Vec<u32>>();
+            assert_eq!(bits(&wide.normal), bits(&base.normal), "y_down {y_down}, {samples_per_texel} spp");
+            assert_eq!(bits(&wide.miss_mask), bits(&base.miss_mask));
+            assert_eq!(bits(wide.height.as_ref().unwrap()), bits(base.height.as_ref().unwrap()));
+            assert!(wide.stats.texels_missed > 0 && wide.stats.texels_baked > wide.stats.texels_missed * 2);
+            assert_eq!(wide.stats.degenerate_frames, base.stats.degenerate_frames);
         }
     }
 
