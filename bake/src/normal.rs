@@ -775,6 +775,10 @@ mod lanes8 {
         }
     }
     #[inline(always)]
+    unsafe fn splat3(x: f32, y: f32, z: f32) -> V {
+        unsafe { V { x: splat(x), y: splat(y), z: splat(z) } }
+    }
+    #[inline(always)]
     unsafe fn ld(a: &[f32; 8]) -> F {
         unsafe { _mm256_loadu_ps(a.as_ptr()) }
     }
@@ -820,6 +824,23 @@ mod lanes8 {
         let mut hn = [[[0.0f32; 8]; 3]; 3];
         let mut ln = [[[0.0f32; 8]; 3]; 3];
         let mut lt = [[[0.0f32; 8]; 4]; 3];
+        // Usually every lane lies on one low triangle (a tile of a large face): its corners are
+        // then read once and broadcast.
+        let mut low_tri = u32::MAX;
+        let mut one_low = true;
+        for j in 0..count {
+            if traced[j].triangle != u32::MAX {
+                let t = samples[j].triangle;
+                if low_tri == u32::MAX {
+                    low_tri = t;
+                } else if t != low_tri {
+                    one_low = false;
+                }
+            }
+        }
+        if low_tri == u32::MAX {
+            return (0, [[0.0; 3]; 8]);
+        }
         for j in 0..count {
             let (s, r) = (&samples[j], &traced[j]);
             if r.triangle == u32::MAX {
@@ -827,38 +848,53 @@ mod lanes8 {
             }
             hit |= 1 << j;
             let hi = high.indices[r.triangle as usize];
-            let li = low.indices[s.triangle as usize];
             for c in 0..3 {
                 hb[c][j] = r.barycentrics[c];
                 lb[c][j] = s.barycentrics[c];
-                let (h, n, t) =
-                    (high_normals[hi[c] as usize], low_normals[li[c] as usize], low_tangents[li[c] as usize]);
+                let h = high_normals[hi[c] as usize];
                 (hn[c][0][j], hn[c][1][j], hn[c][2][j]) = (h.x, h.y, h.z);
-                (ln[c][0][j], ln[c][1][j], ln[c][2][j]) = (n.x, n.y, n.z);
-                (lt[c][0][j], lt[c][1][j], lt[c][2][j], lt[c][3][j]) = (t.x, t.y, t.z, t.w);
+            }
+            if !one_low {
+                let li = low.indices[s.triangle as usize];
+                for c in 0..3 {
+                    let (n, t) = (low_normals[li[c] as usize], low_tangents[li[c] as usize]);
+                    (ln[c][0][j], ln[c][1][j], ln[c][2][j]) = (n.x, n.y, n.z);
+                    (lt[c][0][j], lt[c][1][j], lt[c][2][j], lt[c][3][j]) = (t.x, t.y, t.z, t.w);
+                }
             }
         }
-        if hit == 0 {
-            return (0, [[0.0; 3]; 8]);
-        }
         unsafe {
+            // The low corners' normals (xyz) and tangents (xyzw), per corner.
+            let (lnv, ltv, ltw): ([V; 3], [V; 3], [F; 3]) = if one_low {
+                let li = low.indices[low_tri as usize];
+                let n = |c: usize| low_normals[li[c] as usize];
+                let t = |c: usize| low_tangents[li[c] as usize];
+                let (n0, n1, n2, t0, t1, t2) = (n(0), n(1), n(2), t(0), t(1), t(2));
+                (
+                    [splat3(n0.x, n0.y, n0.z), splat3(n1.x, n1.y, n1.z), splat3(n2.x, n2.y, n2.z)],
+                    [splat3(t0.x, t0.y, t0.z), splat3(t1.x, t1.y, t1.z), splat3(t2.x, t2.y, t2.z)],
+                    [splat(t0.w), splat(t1.w), splat(t2.w)],
+                )
+            } else {
+                (
+                    [vec(&ln[0]), vec(&ln[1]), vec(&ln[2])],
+                    [
+                        V { x: ld(&lt[0][0]), y: ld(&lt[0][1]), z: ld(&lt[0][2]) },
+                        V { x: ld(&lt[1][0]), y: ld(&lt[1][1]), z: ld(&lt[1][2]) },
+                        V { x: ld(&lt[2][0]), y: ld(&lt[2][1]), z: ld(&lt[2][2]) },
+                    ],
+                    [ld(&lt[0][3]), ld(&lt[1][3]), ld(&lt[2][3])],
+                )
+            };
             let (hb, lb) = ([ld(&hb[0]), ld(&hb[1]), ld(&hb[2])], [ld(&lb[0]), ld(&lb[1]), ld(&lb[2])]);
             // High normal: `normals::interpolate` (`(n0·b0 + n1·b1) + n2·b2`, normalised).
             let h =
                 vadd(vadd(scale(vec(&hn[0]), hb[0]), scale(vec(&hn[1]), hb[1])), scale(vec(&hn[2]), hb[2]));
             let (world, ok_high) = try_normalize(h);
             // Frame: `TangentFrame::at` / `TangentFrame::new`.
-            let n =
-                vadd(vadd(scale(vec(&ln[0]), lb[0]), scale(vec(&ln[1]), lb[1])), scale(vec(&ln[2]), lb[2]));
-            let t = vadd(
-                vadd(
-                    scale(V { x: ld(&lt[0][0]), y: ld(&lt[0][1]), z: ld(&lt[0][2]) }, lb[0]),
-                    scale(V { x: ld(&lt[1][0]), y: ld(&lt[1][1]), z: ld(&lt[1][2]) }, lb[1]),
-                ),
-                scale(V { x: ld(&lt[2][0]), y: ld(&lt[2][1]), z: ld(&lt[2][2]) }, lb[2]),
-            );
-            let tw =
-                add(add(mul(ld(&lt[0][3]), lb[0]), mul(ld(&lt[1][3]), lb[1])), mul(ld(&lt[2][3]), lb[2]));
+            let n = vadd(vadd(scale(lnv[0], lb[0]), scale(lnv[1], lb[1])), scale(lnv[2], lb[2]));
+            let t = vadd(vadd(scale(ltv[0], lb[0]), scale(ltv[1], lb[1])), scale(ltv[2], lb[2]));
+            let tw = add(add(mul(ltw[0], lb[0]), mul(ltw[1], lb[1])), mul(ltw[2], lb[2]));
             let negative = _mm256_cmp_ps::<_CMP_LT_OQ>(tw, _mm256_setzero_ps());
             let sign = _mm256_blendv_ps(splat(1.0), splat(-1.0), negative);
             let b = scale(cross(n, t), sign);
