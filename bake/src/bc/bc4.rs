@@ -41,8 +41,8 @@ pub(crate) fn alpha_fit(quality: Quality) -> Option<Fit> {
     }
 }
 
-/// Encodes BC3's alpha block: [`encode_channel`] with [`alpha_fit`]'s encoder at `fast` and
-/// `normal`.
+/// Encodes BC3's alpha block: as [`encode_channel`], but `normal` is min/max with one
+/// least-squares refit ([`Fit::Refit`]) instead of the inset.
 pub fn encode_alpha(v: &[u8; 16], quality: Quality) -> [u8; 8] {
     match alpha_fit(quality) {
         Some(fit) => encode_values(v, fit),

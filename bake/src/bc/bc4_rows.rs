@@ -22,8 +22,8 @@
 //! two-value block) keeps `lo`, `hi`, so two-value blocks stay exact.
 //!
 //! Step 1–2 alone is what ISPC's and libsquish's BC4 encoders do (the same PSNR); the refit
-//! adds 0.5–0.85 dB on the fixture images, the inset 0.2–0.63 dB for about a quarter of the
-//! refit's time (BENCHMARKS.md; BC4/BC5 `normal` is the inset, BC3's alpha keeps the refit;
+//! adds 0.5–0.85 dB on the fixture images, the inset 0.2–0.63 dB for about 40 % of the time
+//! the refit adds to step 1–2 (BENCHMARKS.md; BC4/BC5 `normal` is the inset, BC3's alpha keeps the refit;
 //! taking the positions again after the refit would add ~0.15 dB more for about a third more
 //! time). Two-value blocks stay exact (their min/max are the values and the refit reproduces
 //! them), as do constant blocks.
