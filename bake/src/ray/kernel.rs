@@ -102,6 +102,15 @@ pub(super) trait Lanes {
     fn packet_any(&self, p: &Packet, tmax: f32, skip: u32) -> u32;
     /// The lanes of `p` the ray crosses at `t ≤ tmax`, and their distances.
     fn packet_closest(&self, p: &Packet, tmax: f32, t: &mut [f32; PACKET]) -> u32;
+    /// [`Lanes::packet_closest`], also storing each crossed lane's `U`, `V` and `|den|` (the
+    /// barycentric numerators and their denominator) in `uva[0]`, `uva[1]`, `uva[2]`.
+    fn packet_closest_uv(
+        &self,
+        p: &Packet,
+        tmax: f32,
+        t: &mut [f32; PACKET],
+        uva: &mut [[f32; PACKET]; 3],
+    ) -> u32;
 }
 
 /// Plain lane loops: the reference kernel, for every CPU.
@@ -136,6 +145,28 @@ impl Lanes for Portable {
         let mut mask = 0;
         for i in 0..PACKET {
             mask |= ((m >> i & 1 != 0 && t[i] < tmax && p.id[i] != skip) as u32) << i;
+        }
+        mask
+    }
+
+    #[inline(always)]
+    fn packet_closest_uv(
+        &self,
+        p: &Packet,
+        tmax: f32,
+        t: &mut [f32; PACKET],
+        uva: &mut [[f32; PACKET]; 3],
+    ) -> u32 {
+        let (o, d) = (Vec3::from_array(self.0.o), Vec3::from_array(self.0.d));
+        let mut mask = 0;
+        for i in 0..PACKET {
+            let tri = lane(p, i);
+            if let Some((tt, abs, u, v)) = triangle_test(&tri, o, d) {
+                let tv = tt / abs;
+                t[i] = tv;
+                (uva[0][i], uva[1][i], uva[2][i]) = (u, v, abs);
+                mask |= ((tv <= tmax) as u32) << i;
+            }
         }
         mask
     }
@@ -314,6 +345,9 @@ pub(super) struct Best {
     pub packet: u32,
     pub lane: u32,
     pub found: bool,
+    /// The hit lane's `U`, `V` and `|den|`, when the traversal recorded them ([`walk_step`];
+    /// [`closest`] leaves zeros and its caller recomputes them).
+    pub uva: [f32; 3],
 }
 
 /// Closest hit among triangles for which `accept(id)` holds, at `t < tmax`; ties in `t` go to
@@ -329,7 +363,7 @@ pub(super) fn closest<L: Lanes>(
     stack: &mut [MaybeUninit<Entry>],
 ) -> Best {
     debug_assert!(stack.len() >= bvh.stack_capacity);
-    let mut best = Best { t: tmax, id: u32::MAX, packet: 0, lane: 0, found: false };
+    let mut best = Best { t: tmax, id: u32::MAX, packet: 0, lane: 0, found: false, uva: [0.0; 3] };
     let mut sp = 0usize;
     let mut cur = bvh.root;
     let mut tn = [0.0f32; WIDTH];
@@ -398,7 +432,7 @@ pub(super) fn closest<L: Lanes>(
                     let better =
                         if best.found { t < best.t || (t == best.t && id < best.id) } else { t < best.t };
                     if better && accept(id) {
-                        best = Best { t, id, packet: pi as u32, lane: i as u32, found: true };
+                        best = Best { t, id, packet: pi as u32, lane: i as u32, found: true, uva: [0.0; 3] };
                     }
                 }
             }
@@ -491,9 +525,10 @@ fn walk_step<L: Lanes>(
     } else {
         let (first, count) = leaf_range(cur);
         let mut tl = [0.0f32; PACKET];
+        let mut uva = [[0.0f32; PACKET]; 3];
         for pi in first..first + count {
             let p = &bvh.packets[pi];
-            let mut m = k.packet_closest(p, w.best.t, &mut tl);
+            let mut m = k.packet_closest_uv(p, w.best.t, &mut tl, &mut uva);
             while m != 0 {
                 let i = m.trailing_zeros() as usize;
                 m &= m - 1;
@@ -502,7 +537,8 @@ fn walk_step<L: Lanes>(
                 let better =
                     if best.found { t < best.t || (t == best.t && id < best.id) } else { t < best.t };
                 if better && accept(id) {
-                    w.best = Best { t, id, packet: pi as u32, lane: i as u32, found: true };
+                    let uva = [uva[0][i], uva[1][i], uva[2][i]];
+                    w.best = Best { t, id, packet: pi as u32, lane: i as u32, found: true, uva };
                 }
             }
         }
@@ -575,7 +611,7 @@ fn closest2<L: Lanes>(
 ) -> [Best; 2] {
     debug_assert!(s0.len() >= bvh.stack_capacity && s1.len() >= bvh.stack_capacity);
     let walk = |j: usize| Walk {
-        best: Best { t: tmax[j], id: u32::MAX, packet: 0, lane: 0, found: false },
+        best: Best { t: tmax[j], id: u32::MAX, packet: 0, lane: 0, found: false, uva: [0.0; 3] },
         sp: 0,
         cur: bvh.root,
         live: live[j],
@@ -675,6 +711,28 @@ mod avx2 {
         }
 
         #[inline(always)]
+        fn packet_closest_uv(
+            &self,
+            p: &Packet,
+            tmax: f32,
+            t: &mut [f32; PACKET],
+            uva: &mut [[f32; PACKET]; 3],
+        ) -> u32 {
+            // SAFETY: as in `packet_any`.
+            unsafe {
+                let (m, tv, u, v, abs) = self.packet_parts(p);
+                if m == 0 {
+                    return 0;
+                }
+                _mm_storeu_ps(t.as_mut_ptr(), tv);
+                _mm_storeu_ps(uva[0].as_mut_ptr(), u);
+                _mm_storeu_ps(uva[1].as_mut_ptr(), v);
+                _mm_storeu_ps(uva[2].as_mut_ptr(), abs);
+                m & _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(tv, _mm_set1_ps(tmax))) as u32
+            }
+        }
+
+        #[inline(always)]
         fn packet_closest(&self, p: &Packet, tmax: f32, t: &mut [f32; PACKET]) -> u32 {
             // SAFETY: as in `packet_any`.
             unsafe {
@@ -692,6 +750,13 @@ mod avx2 {
         /// The lanes the ray crosses (any `t > 0`) and their `t` (meaningful in those lanes).
         #[inline(always)]
         unsafe fn packet(&self, p: &Packet) -> (u32, __m128) {
+            let (m, t, _, _, _) = unsafe { self.packet_parts(p) };
+            (m, t)
+        }
+
+        /// [`Avx2::packet`] and the lanes' `U`, `V` and `|den|` (meaningful where crossed).
+        #[inline(always)]
+        unsafe fn packet_parts(&self, p: &Packet) -> (u32, __m128, __m128, __m128, __m128) {
             unsafe {
                 let ld = |a: &[f32; PACKET]| _mm_load_ps(a.as_ptr());
                 let [ox, oy, oz] = self.o4;
@@ -726,9 +791,9 @@ mod avx2 {
                 );
                 let m = _mm_movemask_ps(ok) as u32;
                 if m == 0 {
-                    return (0, zero);
+                    return (0, zero, zero, zero, zero);
                 }
-                (m, _mm_div_ps(tt, abs))
+                (m, _mm_div_ps(tt, abs), u, v, abs)
             }
         }
     }

@@ -342,7 +342,7 @@ impl Scene {
         let rays = [RayPre::new(origins[0], dirs[0]), RayPre::new(origins[1], dirs[1])];
         // `wide` is only set when the CPU has AVX2 and the other v3 features.
         let [b0, b1] = kernel::closest2_inline(bvh, rays, max_distances, &mut accept, self.wide);
-        [hit_record(bvh, b0, origins[0], dirs[0]), hit_record(bvh, b1, origins[1], dirs[1])]
+        [hit_record_kernel(b0), hit_record_kernel(b1)]
     }
 
     /// The portable kernel whatever the CPU (for tests comparing the kernels).
@@ -380,6 +380,18 @@ pub fn wide_kernel_available() -> bool {
 #[cfg(not(target_arch = "x86_64"))]
 pub fn wide_kernel_available() -> bool {
     false
+}
+
+/// [`hit_record`] from the `U`, `V` and `|den|` the traversal kept with the hit (the same
+/// values the recomputed triangle test gives, so the same barycentrics).
+#[inline(always)]
+fn hit_record_kernel(best: Best) -> Option<Hit> {
+    if !best.found {
+        return None;
+    }
+    let [u, v, abs] = best.uva;
+    let (u, v) = ((u / abs).clamp(0.0, 1.0), (v / abs).clamp(0.0, 1.0));
+    Some(Hit { triangle: best.id, barycentrics: [(1.0 - u - v).max(0.0), u, v], t: best.t })
 }
 
 /// The [`Hit`] of a closest-hit query's result (barycentrics from the hit lane's `U`, `V`).
