@@ -696,11 +696,9 @@ const WORD: [f32; 3] = [2048.0, 32.0, 1.0];
 /// A candidate: endpoints (c0 with the larger word), indices and error, per lane.
 #[derive(Clone, Copy)]
 struct Cand<L: Lane> {
-    /// 5:6:5 words of c0 and c1 (as floats, exact), `c0 >= c1`, and their fields.
+    /// 5:6:5 words of c0 and c1 (as floats, exact), `c0 >= c1`.
     w0: L,
     w1: L,
-    q0: [L; 3],
-    q1: [L; 3],
     /// Position of each texel on c0 → c1, `0..=3`.
     pos: [L; 16],
     /// Squared error (up to float rounding; the same bits in every build).
@@ -742,19 +740,20 @@ fn evaluate<L: Lane>(x: &[[L; 3]; 16], var: L, mean: [L; 3], qa: [L; 3], qb: [L;
     let mut gx = [zero; 3];
     let mut pos = [zero; 16];
     for t in 0..16 {
-        let k = position(x[t], &seg);
+        let x = x[t];
+        let k = position(x, &seg);
         pos[t] = k;
         // Exact integers (positions 0–3, texels 0–255), fused or not.
         sk = sk + k;
         skk = k.mul_add_exact(k, skk);
-        gx[0] = k.mul_add_exact(x[t][0], gx[0]);
-        gx[1] = k.mul_add_exact(x[t][1], gx[1]);
-        gx[2] = k.mul_add_exact(x[t][2], gx[2]);
+        gx[0] = k.mul_add_exact(x[0], gx[0]);
+        gx[1] = k.mul_add_exact(x[1], gx[1]);
+        gx[2] = k.mul_add_exact(x[2], gx[2]);
     }
     // Σ k (x − mean), exact: mean · Σk is a multiple of 1/16 below 2^14.
     let g = v3(|k| gx[k] - mean[k] * sk);
     let err = error(var, mean, seg.e0, seg.d, seg.dd, sk, skk, g);
-    Cand { w0: L::select(swap, wb, wa), w1: L::select(swap, wa, wb), q0, q1, pos, err, sk, skk, g }
+    Cand { w0: L::select(swap, wb, wa), w1: L::select(swap, wa, wb), pos, err, sk, skk, g }
 }
 
 /// The segment c0 → c1 of fields `q0`, `q1` and how texels are indexed on it.
@@ -856,8 +855,9 @@ struct Axis<L: Lane> {
     /// The 5:6:5 fields of the extreme projections on the axis (the larger one first).
     qa: [L; 3],
     qb: [L; 3],
-    /// Each texel's projection `x · axis` (an unnormalised axis) and their extremes.
-    p: [L; 16],
+    /// The axis (unnormalised, see [`principal_axis`]) and the extremes of the texels'
+    /// projections `x · axis` on it ([`project`]).
+    axis: [L; 3],
     lo: L,
     hi: L,
 }
@@ -915,11 +915,10 @@ fn principal_axis<L: Lane>(x: &[[L; 3]; 16]) -> Axis<L> {
     let axis = v3(|k| L::select(ok, v[k] * inv, L::splat(1.0)));
     let inv_len2 = L::splat(1.0) / norm(axis);
     let (mut lo, mut hi) = (L::splat(f32::INFINITY), L::splat(f32::NEG_INFINITY));
-    let mut p = [zero; 16];
     for t in 0..16 {
-        p[t] = x[t][0] * axis[0] + x[t][1] * axis[1] + x[t][2] * axis[2];
-        lo = lo.min(p[t]);
-        hi = hi.max(p[t]);
+        let p = project(x[t], axis);
+        lo = lo.min(p);
+        hi = hi.max(p);
     }
     // Extreme projections relative to the mean's, over |axis|².
     let pm = mean[0] * axis[0] + mean[1] * axis[1] + mean[2] * axis[2];
@@ -927,7 +926,13 @@ fn principal_axis<L: Lane>(x: &[[L; 3]; 16]) -> Axis<L> {
     let var = cov[0] + cov[3] + cov[5];
     let qa = quantize(v3(|k| mean[k] + axis[k] * hi_c));
     let qb = quantize(v3(|k| mean[k] + axis[k] * lo_c));
-    Axis { mean, var, qa, qb, p, lo, hi }
+    Axis { mean, var, qa, qb, axis, lo, hi }
+}
+
+/// `x · axis`.
+#[inline(always)]
+fn project<L: Lane>(x: [L; 3], axis: [L; 3]) -> L {
+    x[0] * axis[0] + x[1] * axis[1] + x[2] * axis[2]
 }
 
 /// `fast`: the extreme projections on the principal axis, rounded to 5:6:5 and indexed, then
@@ -948,17 +953,11 @@ fn kernel_fast<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
     }
     let c = evaluate(x, var, mean, qa, qb);
     let take = L::and(ok, c.err.lt(best.err));
-    (L::select(take, c.w0, best.w0), L::select(take, c.w1, best.w1), sixteen_select(take, &c.pos, &best.pos))
-}
-
-/// `[m ? a[t] : b[t]]`.
-#[inline(always)]
-fn sixteen_select<L: Lane>(m: L::Mask, a: &[L; 16], b: &[L; 16]) -> [L; 16] {
-    let mut r = *b;
+    let mut pos = best.pos;
     for t in 0..16 {
-        r[t] = L::select(m, a[t], b[t]);
+        pos[t] = L::select(take, c.pos[t], pos[t]);
     }
-    r
+    (L::select(take, c.w0, best.w0), L::select(take, c.w1, best.w1), pos)
 }
 
 /// `normal`: a range fit and a refit.
@@ -975,7 +974,7 @@ fn sixteen_select<L: Lane>(m: L::Mask, a: &[L; 16], b: &[L; 16]) -> [L; 16] {
 #[inline(always)]
 fn kernel_normal<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
     let zero = L::splat(0.0);
-    let Axis { mean, var, qa, qb, p, lo, hi } = principal_axis(x);
+    let Axis { mean, var, qa, qb, axis, lo, hi } = principal_axis(x);
     // Positions from the `hi` end (0) to the `lo` end (3).
     let span = hi - lo;
     let scale = L::select(zero.lt(span), L::splat(3.0) / span, zero);
@@ -984,7 +983,8 @@ fn kernel_normal<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
     let (mut sk, mut skk) = (zero, zero);
     let mut gx = [zero; 3];
     for t in 0..16 {
-        let k = (off - p[t] * scale).max(zero).min(three).floor_clamped();
+        // The same projection as `principal_axis`'s (recomputed: cheaper than keeping 16).
+        let k = (off - project(x[t], axis) * scale).max(zero).min(three).floor_clamped();
         // Exact integers, fused or not.
         sk = sk + k;
         skk = k.mul_add_exact(k, skk);
@@ -1002,6 +1002,9 @@ fn kernel_normal<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
     let qa = v3(|k| L::select(ok, fa[k], qa[k]));
     let qb = v3(|k| L::select(ok, fb[k], qb[k]));
     let best = evaluate(x, var, mean, qa, qb);
+    // Its fields in `evaluate`'s order (c0 the larger word).
+    let swap = word(qa).lt(word(qb));
+    let (best_q0, best_q1) = (v3(|k| L::select(swap, qb[k], qa[k])), v3(|k| L::select(swap, qa[k], qb[k])));
     // 2: the refit's error with `best`'s positions (measured from `qa`, its least-squares
     // weight 3 − k).
     let (fa, fb, ok) = least_squares(best.sk, best.skk, best.g);
@@ -1016,8 +1019,8 @@ fn kernel_normal<L: Lane>(x: &[[L; 3]; 16]) -> (L, L, [L; 16]) {
     let swap = wa.lt(wb);
     let w0 = L::select(take, L::select(swap, wb, wa), best.w0);
     let w1 = L::select(take, L::select(swap, wa, wb), best.w1);
-    let q0 = v3(|k| L::select(take, L::select(swap, qb[k], qa[k]), best.q0[k]));
-    let q1 = v3(|k| L::select(take, L::select(swap, qa[k], qb[k]), best.q1[k]));
+    let q0 = v3(|k| L::select(take, L::select(swap, qb[k], qa[k]), best_q0[k]));
+    let q1 = v3(|k| L::select(take, L::select(swap, qa[k], qb[k]), best_q1[k]));
     // Where not taken this gives `best`'s positions again (the same segment and arithmetic).
     let seg = segment(q0, q1);
     let mut pos = [zero; 16];
