@@ -362,17 +362,8 @@ impl Tracer<'_> {
             },
             None => self.groups.first(),
         };
-        let mut plan = Plan {
-            group,
-            kind: RayKind::None,
-            p,
-            d,
-            lead: 0.0,
-            rays: 0,
-            o: [p; 2],
-            dir: [d; 2],
-            max: [0.0; 2],
-        };
+        let mut plan =
+            Plan { group, kind: RayKind::None, p, d, lead: 0.0, o: [p; 2], dir: [d; 2], max: [0.0; 2] };
         if group.is_none() {
             return plan;
         }
@@ -388,15 +379,14 @@ impl Tracer<'_> {
             } else {
                 (p, -d, self.back)
             };
-            (plan.kind, plan.rays, plan.o[0], plan.dir[0], plan.max[0]) =
-                (RayKind::Cage, 1, origin, dir, max);
+            (plan.kind, plan.o[0], plan.dir[0], plan.max[0]) = (RayKind::Cage, origin, dir, max);
             return plan;
         }
         match self.opts.hit_selection {
             HitSelection::FirstFromCage => {
                 let origin = p + d * self.front;
-                (plan.kind, plan.rays, plan.o[0], plan.dir[0], plan.max[0]) =
-                    (RayKind::First, 1, origin, -d, self.front + self.back);
+                (plan.kind, plan.o[0], plan.dir[0], plan.max[0]) =
+                    (RayKind::First, origin, -d, self.front + self.back);
             }
             HitSelection::NearestToSurface => {
                 // Both rays start `lead` behind P, so a high surface through P itself (flat areas
@@ -404,7 +394,6 @@ impl Tracer<'_> {
                 // neither; distances are then measured from P.
                 let lead = NEAREST_LEAD * (self.front + self.back);
                 plan.kind = RayKind::Nearest;
-                plan.rays = 2;
                 plan.lead = lead;
                 plan.o = [p - d * lead, p + d * lead];
                 plan.dir = [d, -d];
@@ -461,7 +450,7 @@ impl Tracer<'_> {
                 k += 1;
                 continue;
             };
-            if a.rays == 2 {
+            if a.rays() == 2 {
                 let hits = self.closest2(group, a.o, a.dir, a.max);
                 traced.push(self.finish(&a, hits));
                 k += 1;
@@ -469,7 +458,7 @@ impl Tracer<'_> {
             }
             if k + 1 < samples.len() {
                 let b = self.plan(&samples[k + 1]);
-                if b.rays == 1 && b.group.is_some_and(|g| std::ptr::eq(g, group)) {
+                if b.rays() == 1 && b.group.is_some_and(|g| std::ptr::eq(g, group)) {
                     let [ha, hb] =
                         self.closest2(group, [a.o[0], b.o[0]], [a.dir[0], b.dir[0]], [a.max[0], b.max[0]]);
                     traced.push(self.finish(&a, [ha, None]));
@@ -528,11 +517,22 @@ struct Plan<'a> {
     d: Vec3,
     /// How far behind P the nearest-to-surface rays start.
     lead: f32,
-    /// Rays used (0, 1 or 2) and their origins, unit directions and lengths.
-    rays: usize,
+    /// The rays' origins, unit directions and lengths ([`Plan::rays`] of them are used).
     o: [Vec3; 2],
     dir: [Vec3; 2],
     max: [f32; 2],
+}
+
+impl Plan<'_> {
+    /// The rays the sample uses: 0, 1 or 2 (what its kind traces).
+    #[inline(always)]
+    fn rays(&self) -> usize {
+        match self.kind {
+            RayKind::None => 0,
+            RayKind::Cage | RayKind::First => 1,
+            RayKind::Nearest => 2,
+        }
+    }
 }
 
 /// What one sample's ray found.
