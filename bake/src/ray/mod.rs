@@ -300,9 +300,7 @@ impl Scene {
             let best = unsafe { closest_avx2(bvh, ray, max_distance, &mut accept) };
             return hit_record(bvh, best, origin, dir);
         }
-        let best = kernel::with_stack(bvh.stack_capacity, |s| {
-            kernel::closest(bvh, &Portable(ray), max_distance, &mut accept, s)
-        });
+        let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, false);
         hit_record(bvh, best, origin, dir)
     }
 
