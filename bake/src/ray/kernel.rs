@@ -341,12 +341,8 @@ pub(super) fn closest_inline(
 pub(super) struct Best {
     pub t: f32,
     pub id: u32,
-    /// Packet index and lane of the hit.
-    pub packet: u32,
-    pub lane: u32,
     pub found: bool,
-    /// The hit lane's `U`, `V` and `|den|`, when the traversal recorded them ([`walk_step`];
-    /// [`closest`] leaves zeros and its caller recomputes them).
+    /// The hit lane's `U`, `V` and `|den|` (barycentrics `U / |den|`, `V / |den|`).
     pub uva: [f32; 3],
 }
 
@@ -363,98 +359,16 @@ pub(super) fn closest<L: Lanes>(
     stack: &mut [MaybeUninit<Entry>],
 ) -> Best {
     debug_assert!(stack.len() >= bvh.stack_capacity);
-    let mut best = Best { t: tmax, id: u32::MAX, packet: 0, lane: 0, found: false, uva: [0.0; 3] };
-    let mut sp = 0usize;
-    let mut cur = bvh.root;
-    let mut tn = [0.0f32; WIDTH];
-    let mut tl = [0.0f32; PACKET];
-    'outer: loop {
-        if cur & LEAF == 0 {
-            // SAFETY: inner references are indices into `nodes` (built so).
-            let node = unsafe { bvh.nodes.get_unchecked(cur as usize) };
-            let mut mask = k.node(node, best.t, &mut tn);
-            if mask != 0 {
-                let a = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                if mask == 0 {
-                    cur = node.child[a];
-                    continue;
-                }
-                let b = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                if mask == 0 {
-                    let (near, far) = if tn[b] < tn[a] { (b, a) } else { (a, b) };
-                    // SAFETY: see `occluded`.
-                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[far], t: tn[far] }) };
-                    sp += 1;
-                    cur = node.child[near];
-                    continue;
-                }
-                // Three or more: push all, then order the pushed run so the nearest is on top
-                // (insertion sort, stable, so equal distances keep slot order).
-                let base = sp;
-                for i in [a, b] {
-                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[i], t: tn[i] }) };
-                    sp += 1;
-                }
-                while mask != 0 {
-                    let i = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    unsafe { stack.get_unchecked_mut(sp).write(Entry { node: node.child[i], t: tn[i] }) };
-                    sp += 1;
-                }
-                // SAFETY: entries base..sp were just written.
-                let run =
-                    unsafe { &mut *(&mut stack[base..sp] as *mut [MaybeUninit<Entry>] as *mut [Entry]) };
-                for i in 1..run.len() {
-                    let e = run[i];
-                    let mut j = i;
-                    // Descending by t: larger distances deeper in the stack.
-                    while j > 0 && run[j - 1].t < e.t {
-                        run[j] = run[j - 1];
-                        j -= 1;
-                    }
-                    run[j] = e;
-                }
-                sp -= 1;
-                cur = run[run.len() - 1].node;
-                continue;
-            }
-        } else {
-            let (first, count) = leaf_range(cur);
-            for pi in first..first + count {
-                let p = &bvh.packets[pi];
-                let mut m = k.packet_closest(p, best.t, &mut tl);
-                while m != 0 {
-                    let i = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let (t, id) = (tl[i], p.id[i]);
-                    let better =
-                        if best.found { t < best.t || (t == best.t && id < best.id) } else { t < best.t };
-                    if better && accept(id) {
-                        best = Best { t, id, packet: pi as u32, lane: i as u32, found: true, uva: [0.0; 3] };
-                    }
-                }
-            }
-        }
-        loop {
-            if sp == 0 {
-                break 'outer;
-            }
-            sp -= 1;
-            // SAFETY: entries below `sp` were written.
-            let e = unsafe { stack.get_unchecked(sp).assume_init() };
-            if e.t <= best.t {
-                cur = e.node;
-                break;
-            }
-        }
+    let mut w = Walk::new(bvh, tmax, true);
+    while w.live {
+        walk_step(bvh, k, &mut w, stack, accept);
     }
-    best
+    w.best
 }
 
-/// One ray's closest-hit traversal in progress ([`closest2`]): the state [`closest`] keeps in
-/// its locals.
+/// One ray's closest-hit traversal in progress ([`closest`] runs one, [`closest2`] two
+/// interleaved): the best hit so far, the stack depth, the reference to visit next, and whether
+/// there is one.
 struct Walk {
     best: Best,
     sp: usize,
@@ -462,9 +376,19 @@ struct Walk {
     live: bool,
 }
 
-/// One step of [`closest`]'s loop for walk `w`: the node or leaf `w.cur`, then the next
-/// reference (a child, or the nearest stack entry not behind the best hit); `w.live` turns
-/// false when the stack runs out. The same visits, in the same order, with the same tests.
+impl Walk {
+    /// A traversal from the root, finding nothing beyond `tmax`; `live = false`: a ray that
+    /// visits nothing.
+    #[inline(always)]
+    fn new(bvh: &WideBvh, tmax: f32, live: bool) -> Walk {
+        Walk { best: Best { t: tmax, id: u32::MAX, found: false, uva: [0.0; 3] }, sp: 0, cur: bvh.root, live }
+    }
+}
+
+/// One step of walk `w`: the node or leaf `w.cur`, then the next reference (a child, or the
+/// nearest stack entry not behind the best hit); `w.live` turns false when the stack runs out.
+/// Children are visited nearest first (equal distances in slot order), and a hit replaces the
+/// best one when it is nearer, or as near with a lower id.
 #[inline(always)]
 fn walk_step<L: Lanes>(
     bvh: &WideBvh,
@@ -538,7 +462,7 @@ fn walk_step<L: Lanes>(
                     if best.found { t < best.t || (t == best.t && id < best.id) } else { t < best.t };
                 if better && accept(id) {
                     let uva = [uva[0][i], uva[1][i], uva[2][i]];
-                    w.best = Best { t, id, packet: pi as u32, lane: i as u32, found: true, uva };
+                    w.best = Best { t, id, found: true, uva };
                 }
             }
         }
@@ -610,13 +534,7 @@ fn closest2<L: Lanes>(
     s1: &mut [MaybeUninit<Entry>],
 ) -> [Best; 2] {
     debug_assert!(s0.len() >= bvh.stack_capacity && s1.len() >= bvh.stack_capacity);
-    let walk = |j: usize| Walk {
-        best: Best { t: tmax[j], id: u32::MAX, packet: 0, lane: 0, found: false, uva: [0.0; 3] },
-        sp: 0,
-        cur: bvh.root,
-        live: live[j],
-    };
-    let (mut w0, mut w1) = (walk(0), walk(1));
+    let (mut w0, mut w1) = (Walk::new(bvh, tmax[0], live[0]), Walk::new(bvh, tmax[1], live[1]));
     while w0.live && w1.live {
         walk_step(bvh, k[0], &mut w0, s0, &mut |id| accept(0, id));
         walk_step(bvh, k[1], &mut w1, s1, &mut |id| accept(1, id));

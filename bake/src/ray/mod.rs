@@ -298,10 +298,10 @@ impl Scene {
         if self.wide {
             // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
             let best = unsafe { closest_avx2(bvh, ray, max_distance, &mut accept) };
-            return hit_record(bvh, best, origin, dir);
+            return hit_record(best);
         }
         let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, false);
-        hit_record(bvh, best, origin, dir)
+        hit_record(best)
     }
 
     /// [`Scene::closest_hit_where`] written to be inlined into its caller whole (the kernel
@@ -321,7 +321,7 @@ impl Scene {
         let ray = RayPre::new(origin, dir)?;
         // `wide` is only set when the CPU has AVX2 and the other v3 features.
         let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, self.wide);
-        hit_record(bvh, best, origin, dir)
+        hit_record(best)
     }
 
     /// [`Scene::closest_hit_inline`] for two rays at once (ray `j` from `origins[j]` along unit
@@ -340,7 +340,7 @@ impl Scene {
         let rays = [RayPre::new(origins[0], dirs[0]), RayPre::new(origins[1], dirs[1])];
         // `wide` is only set when the CPU has AVX2 and the other v3 features.
         let [b0, b1] = kernel::closest2_inline(bvh, rays, max_distances, &mut accept, self.wide);
-        [hit_record_kernel(b0), hit_record_kernel(b1)]
+        [hit_record(b0), hit_record(b1)]
     }
 
     /// The portable kernel whatever the CPU (for tests comparing the kernels).
@@ -380,26 +380,14 @@ pub fn wide_kernel_available() -> bool {
     false
 }
 
-/// [`hit_record`] from the `U`, `V` and `|den|` the traversal kept with the hit (the same
-/// values the recomputed triangle test gives, so the same barycentrics).
+/// The [`Hit`] of a closest-hit query's result, its barycentrics from the `U`, `V` and `|den|`
+/// the traversal kept with the hit.
 #[inline(always)]
-fn hit_record_kernel(best: Best) -> Option<Hit> {
+fn hit_record(best: Best) -> Option<Hit> {
     if !best.found {
         return None;
     }
     let [u, v, abs] = best.uva;
-    let (u, v) = ((u / abs).clamp(0.0, 1.0), (v / abs).clamp(0.0, 1.0));
-    Some(Hit { triangle: best.id, barycentrics: [(1.0 - u - v).max(0.0), u, v], t: best.t })
-}
-
-/// The [`Hit`] of a closest-hit query's result (barycentrics from the hit lane's `U`, `V`).
-#[inline(always)]
-fn hit_record(bvh: &WideBvh, best: Best, origin: Vec3, dir: Vec3) -> Option<Hit> {
-    if !best.found {
-        return None;
-    }
-    let tri = kernel::lane(&bvh.packets[best.packet as usize], best.lane as usize);
-    let (_, abs, u, v) = kernel::triangle_test(&tri, origin, dir)?;
     let (u, v) = ((u / abs).clamp(0.0, 1.0), (v / abs).clamp(0.0, 1.0));
     Some(Hit { triangle: best.id, barycentrics: [(1.0 - u - v).max(0.0), u, v], t: best.t })
 }
