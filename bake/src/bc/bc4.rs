@@ -175,12 +175,10 @@ fn indices8(pos: &[u8; 16]) -> [u8; 16] {
 /// Encodes 16 values (row-major texels of a block) as a BC4 block (a BC5 channel).
 ///
 /// `fast` and `normal` are the row encoder's algorithms ([`super::bc4_rows`], the same bytes).
-/// `best`: both modes are searched: the 8-entry mode over endpoint pairs around the value range
-/// (fast: the range itself refined once by least squares; normal: two least-squares rounds
-/// and a ±1 window; best: every pair within an inset window whose size grows with the
-/// range), and the 6-entry mode with explicit 0 and 255 (over the range of the values not
-/// at the extremes; normal: that range and one value outside it) when the block has values
-/// near 0 or 255. A constant block is exact.
+/// `best` searches both modes: the 8-entry mode by four least-squares rounds from the value
+/// range, a ±2 window, every pair within an inset/outset window whose size grows with the
+/// range, and a hill-climb; the 6-entry mode with explicit 0 and 255 over a window around the
+/// range of the values not at the extremes, and a hill-climb. A constant block is exact.
 pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
     if let Some(fit) = fit_of(quality) {
         return encode_values(v, fit);
@@ -203,12 +201,7 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
         }
     };
     try8(min, max, &mut best_err, &mut best);
-    let rounds = match quality {
-        Quality::Fast => 1,
-        Quality::Normal => 2,
-        Quality::Best => 4,
-    };
-    for _ in 0..rounds {
+    for _ in 0..4 {
         let mut p = [0u8; 16];
         eval8(v, best.0, best.1, &mut p);
         match refit(v, &p, 7.0, |_| true) {
@@ -216,120 +209,88 @@ pub fn encode_channel(v: &[u8; 16], quality: Quality) -> [u8; 8] {
             _ => break,
         }
     }
-    match quality {
-        Quality::Fast => {}
-        Quality::Normal => {
-            let c = best;
-            for dl in -1..=1 {
-                for dh in -1..=1 {
-                    try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
-                }
+    let c = best;
+    for dl in -2..=2 {
+        for dh in -2..=2 {
+            try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
+        }
+    }
+    // Endpoints may sit inside the range (clamping outliers) or outside it by up to
+    // about one palette step (so interpolants land on the values; small ranges want
+    // integer steps). Windows wider than 40 are sampled every other value (the climb
+    // below refines).
+    let inset = ((max - min) / 6).clamp(2, 24);
+    let outset = ((max - min) / 7 + 3).clamp(3, 40);
+    let stride = if inset + outset > 40 { 2 } else { 1 };
+    for lo in ((min - outset)..=(min + inset)).step_by(stride) {
+        for hi in ((max - inset)..=(max + outset)).step_by(stride) {
+            try8(lo, hi, &mut best_err, &mut best);
+        }
+    }
+    // Hill-climb from the window's best: least-squares refits and ±1 steps until
+    // neither improves (the optimum can lie outside the window).
+    loop {
+        let before = best_err;
+        let c = best;
+        for dl in -1..=1 {
+            for dh in -1..=1 {
+                try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
             }
         }
-        Quality::Best => {
-            let c = best;
-            for dl in -2..=2 {
-                for dh in -2..=2 {
-                    try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
-                }
-            }
-            // Endpoints may sit inside the range (clamping outliers) or outside it by up to
-            // about one palette step (so interpolants land on the values; small ranges want
-            // integer steps). Windows wider than 40 are sampled every other value (the climb
-            // below refines).
-            let inset = ((max - min) / 6).clamp(2, 24);
-            let outset = ((max - min) / 7 + 3).clamp(3, 40);
-            let stride = if inset + outset > 40 { 2 } else { 1 };
-            for lo in ((min - outset)..=(min + inset)).step_by(stride) {
-                for hi in ((max - inset)..=(max + outset)).step_by(stride) {
-                    try8(lo, hi, &mut best_err, &mut best);
-                }
-            }
-            // Hill-climb from the window's best: least-squares refits and ±1 steps until
-            // neither improves (the optimum can lie outside the window).
-            loop {
-                let before = best_err;
-                let c = best;
-                for dl in -1..=1 {
-                    for dh in -1..=1 {
-                        try8(c.0 + dl, c.1 + dh, &mut best_err, &mut best);
-                    }
-                }
-                let mut p = [0u8; 16];
-                eval8(v, best.0, best.1, &mut p);
-                if let Some((lo, hi)) = refit(v, &p, 7.0, |_| true) {
-                    try8(lo, hi, &mut best_err, &mut best);
-                }
-                if best_err >= before {
-                    break;
-                }
-            }
+        let mut p = [0u8; 16];
+        eval8(v, best.0, best.1, &mut p);
+        if let Some((lo, hi)) = refit(v, &p, 7.0, |_| true) {
+            try8(lo, hi, &mut best_err, &mut best);
+        }
+        if best_err >= before {
+            break;
         }
     }
     let mut p = [0u8; 16];
     eval8(v, best.0, best.1, &mut p);
     let mut out = pack(best.1 as u8, best.0 as u8, &indices8(&p));
 
-    // 6-entry mode: worthwhile when 0 or 255 can be taken by explicit entries. `normal` tries
-    // it when the values come within a seventh of their range of 0 or 255 (far from both,
-    // the 8-entry palette is finer over the same span), `best` always.
-    let span = (max - min) / 7;
-    let near_extremes = min - span <= 12 || max + span >= 243;
-    let try6 = match quality {
-        Quality::Fast => min == 0 || max == 255,
-        Quality::Normal => near_extremes,
-        Quality::Best => true,
-    };
-    if try6 {
-        let (imin, imax) = v
-            .iter()
-            .map(|&x| x as i32)
-            .filter(|&x| x > 12 && x < 243)
-            .fold((i32::MAX, i32::MIN), |(a, b), x| (a.min(x), b.max(x)));
-        let (imin, imax) = if imin > imax { (min, max) } else { (imin, imax) };
-        let mut idx = [0u8; 16];
-        let mut best6 = (f32::INFINITY, imin, imax);
-        let r = match quality {
-            Quality::Fast | Quality::Normal => 0,
-            Quality::Best => ((imax - imin) / 8).clamp(2, 12),
-        };
-        let outset = match quality {
-            Quality::Best => ((imax - imin) / 5 + 3).clamp(3, 40),
-            _ => 1,
-        };
-        let stride = if r + outset > 40 { 2 } else { 1 };
-        for lo in ((imin - outset).max(0)..=(imin + r).min(255)).step_by(stride) {
-            for hi in ((imax - r).max(lo)..=(imax + outset).min(255)).step_by(stride) {
-                let e = eval6(v, lo, hi, &mut idx);
-                if e < best6.0 {
-                    best6 = (e, lo, hi);
-                }
+    // 6-entry mode (explicit 0 and 255), always tried.
+    let (imin, imax) = v
+        .iter()
+        .map(|&x| x as i32)
+        .filter(|&x| x > 12 && x < 243)
+        .fold((i32::MAX, i32::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    let (imin, imax) = if imin > imax { (min, max) } else { (imin, imax) };
+    let mut idx = [0u8; 16];
+    let mut best6 = (f32::INFINITY, imin, imax);
+    let r = ((imax - imin) / 8).clamp(2, 12);
+    let outset = ((imax - imin) / 5 + 3).clamp(3, 40);
+    let stride = if r + outset > 40 { 2 } else { 1 };
+    for lo in ((imin - outset).max(0)..=(imin + r).min(255)).step_by(stride) {
+        for hi in ((imax - r).max(lo)..=(imax + outset).min(255)).step_by(stride) {
+            let e = eval6(v, lo, hi, &mut idx);
+            if e < best6.0 {
+                best6 = (e, lo, hi);
             }
         }
-        if quality == Quality::Best {
-            loop {
-                let before = best6.0;
-                let c = (best6.1, best6.2);
-                for dl in -1..=1 {
-                    for dh in -1..=1 {
-                        let (lo, hi) = (c.0 + dl, c.1 + dh);
-                        if lo <= hi && lo >= 0 && hi <= 255 {
-                            let e = eval6(v, lo, hi, &mut idx);
-                            if e < best6.0 {
-                                best6 = (e, lo, hi);
-                            }
-                        }
+    }
+    loop {
+        let before = best6.0;
+        let c = (best6.1, best6.2);
+        for dl in -1..=1 {
+            for dh in -1..=1 {
+                let (lo, hi) = (c.0 + dl, c.1 + dh);
+                if lo <= hi && lo >= 0 && hi <= 255 {
+                    let e = eval6(v, lo, hi, &mut idx);
+                    if e < best6.0 {
+                        best6 = (e, lo, hi);
                     }
                 }
-                if best6.0 >= before {
-                    break;
-                }
             }
         }
-        if best6.0 < best_err {
-            eval6(v, best6.1, best6.2, &mut idx);
-            out = pack(best6.1 as u8, best6.2 as u8, &idx);
+        if best6.0 >= before {
+            break;
         }
+    }
+    if best6.0 < best_err {
+        eval6(v, best6.1, best6.2, &mut idx);
+        out = pack(best6.1 as u8, best6.2 as u8, &idx);
     }
     out
 }
