@@ -14,7 +14,7 @@
 //! form. Rows differ in what they compute:
 //! - kiln: what `kiln mips` / `kiln compress --mips` run on an 8-bit PNG: `generate_mips8`,
 //!   bytes in, bytes out; linear light (sRGB decode/encode), colour weighted by alpha, float
-//!   accumulation. Its bytes equal the float API's quantised (tested in `tests/mip_eight.rs`).
+//!   accumulation. Its bytes equal the float API's quantised (tested in `tests/mip_chain8.rs`).
 //! - kiln f32 API: `generate_mips_owned` on a float image made from the bytes, every level
 //!   quantised back (both conversions on the pool's threads and counted): kiln's float API,
 //!   which 16-bit and EXR inputs, normal maps and coverage masks use.

@@ -47,13 +47,13 @@ fn roundtrip(format: TextureFormat, rgba: &[u8], w: u32, h: u32, q: Quality) -> 
 #[test]
 fn normal_quality_meets_psnr_floors_on_fixtures() {
     let cases: &[(&str, TextureFormat, &[usize], f64)] = &[
-        // BC1/BC3 `normal` is the range fit + refit of color8 (35.14 / 35.31 / 41.45 dB; 35.11 /
+        // BC1/BC3 `normal` is the range fit + refit of bc1::rows (35.14 / 35.31 / 41.45 dB; 35.11 /
         // 35.29 / 41.42 with the former two refits, floors 35.0 / 35.2 / 41.3).
         ("astronaut.png", TextureFormat::Bc1, &[0, 1, 2], 35.05),
         ("coffee.png", TextureFormat::Bc1, &[0, 1, 2], 35.22),
         ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.36),
         ("logo.png", TextureFormat::Bc3, &[3], 60.0),
-        // BC4/BC5 normal is the inset min/max (bc4_rows::Fit::Inset, session 6; the least-squares
+        // BC4/BC5 normal is the inset min/max (bc4::rows::Fit::Inset, session 6; the least-squares
         // refit before it measured brick 45.66, gravel 39.32, chelsea 46.08, floors 45.55 / 39.2 /
         // 45.95): brick 45.56, gravel 39.11, chelsea 45.90.
         ("brick.png", TextureFormat::Bc4, &[0], 45.45),

@@ -5,6 +5,8 @@
 
 use super::palette::bc1_palette_u8;
 
+pub mod rows;
+
 /// Decodes one BC1 block to 16 RGBA8 texels (row-major). Index 3 of a 3-colour block is
 /// transparent black (D3D); texture2ddecoder returns it opaque, the RGB are the same.
 pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
@@ -36,7 +38,7 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality, alpha_cutoff: Option<u
 
 /// Encodes block row `by` of an RGBA8 level (`width × height`) into `out` (8 bytes per
 /// block). `fast` and `normal` code the opaque, non-constant blocks eight at a time
-/// ([`super::color8`]), the others per block as [`encode_block`] does; `best` is per block.
+/// ([`rows`]), the others per block as [`encode_block`] does; `best` is per block.
 pub fn encode_row(
     rgba: &[u8],
     width: usize,
@@ -57,8 +59,8 @@ pub fn encode_row(
         }
         return;
     }
-    let wide = super::color8::wide_kernel_available();
-    super::color8::encode_row(rgba, width, height, by, mode, quality, wide, out, 8, 0);
+    let wide = rows::wide_kernel_available();
+    rows::encode_row(rgba, width, height, by, mode, quality, wide, out, 8, 0);
 }
 
 /// Per 8-bit value, the best 5- or 6-bit endpoint pair for one channel of a constant block:
@@ -450,7 +452,7 @@ fn cluster_fit(x: &[[f32; 3]; 16], mask: u16, axis: [f32; 3], four: bool) -> Opt
 
 /// Encodes a colour block (BC1, or the colour half of BC3 with `four_only`).
 ///
-/// Opaque blocks at `fast` and `normal`: the algorithm of [`super::color8`] (principal axis,
+/// Opaque blocks at `fast` and `normal`: the algorithm of [`rows`] (principal axis,
 /// then one or two error-checked least-squares refits). Blocks with transparent texels
 /// (3-colour mode) at `fast`: endpoints at the extremes of the principal axis, one
 /// least-squares refit; at `normal`: three refits and a short ±1 endpoint search. Best: cluster fit in the 4-colour and (BC1)
@@ -480,7 +482,7 @@ pub fn encode_color(px: &[[u8; 4]; 16], mode: ColorMode, quality: Quality) -> [u
     if !need3 && quality != Quality::Best {
         // Opaque 4-colour blocks: the lane kernel's algorithm (its scalar build; `encode`
         // runs it eight blocks per call, with the same bytes).
-        return super::color8::encode_block_reference(px, quality);
+        return rows::encode_block_reference(px, quality);
     }
 
     let (axis, mean) = principal_axis(&x, mask);

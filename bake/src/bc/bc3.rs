@@ -35,8 +35,8 @@ pub fn encode_block(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 16] {
 
 /// Encodes block row `by` of an RGBA8 level (`width × height`) into `out` (16 bytes per
 /// block), the same bytes as [`encode_block`] block by block: for `fast` and `normal`, alpha
-/// by the BC4 row encoder ([`super::bc4_rows`], which [`encode_alpha`] matches) and colour
-/// eight blocks at a time ([`super::color8`]); `best` per block.
+/// by the BC4 row encoder ([`super::bc4::rows`], which [`encode_alpha`] matches) and colour
+/// eight blocks at a time ([`super::bc1::rows`]); `best` per block.
 pub fn encode_row(rgba: &[u8], width: usize, height: usize, by: usize, quality: Quality, out: &mut [u8]) {
     let Some(fit) = super::bc4::alpha_fit(quality) else {
         for (bx, dst) in out.chunks_exact_mut(16).enumerate() {
@@ -44,10 +44,10 @@ pub fn encode_row(rgba: &[u8], width: usize, height: usize, by: usize, quality: 
         }
         return;
     };
-    super::bc4_rows::encode_row(rgba, width, height, by, 3, fit, out, 16, 0);
+    super::bc4::rows::encode_row(rgba, width, height, by, 3, fit, out, 16, 0);
     let mode = ColorMode { four_only: true, alpha_cutoff: None };
-    let wide = super::color8::wide_kernel_available();
-    super::color8::encode_row(rgba, width, height, by, mode, quality, wide, out, 16, 8);
+    let wide = super::bc1::rows::wide_kernel_available();
+    super::bc1::rows::encode_row(rgba, width, height, by, mode, quality, wide, out, 16, 8);
 }
 
 #[cfg(test)]

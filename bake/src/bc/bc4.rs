@@ -3,6 +3,8 @@
 
 use super::palette::bc4_palette_u8;
 
+pub mod rows;
+
 /// Decodes the 16 values of a BC4-style block (also BC3 alpha and each half of BC5).
 pub fn decode_channel(b: &[u8]) -> [u8; 16] {
     let pal = bc4_palette_u8(b[0], b[1]);
@@ -16,11 +18,11 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
     std::array::from_fn(|i| [v[i], 0, 0, 255])
 }
 
-use super::bc4_rows::{encode_values, Fit};
 use super::Quality;
 use crate::texture::TextureFormat;
+use rows::{encode_values, Fit};
 
-/// The [`super::bc4_rows`] encoder of a quality level for BC4 and BC5: `fast` min/max,
+/// The [`rows`] encoder of a quality level for BC4 and BC5: `fast` min/max,
 /// `normal` the inset min/max ([`Fit::Inset`]; `best` has the searches below).
 fn fit_of(quality: Quality) -> Option<Fit> {
     match quality {
@@ -174,7 +176,7 @@ fn indices8(pos: &[u8; 16]) -> [u8; 16] {
 
 /// Encodes 16 values (row-major texels of a block) as a BC4 block (a BC5 channel).
 ///
-/// `fast` and `normal` are the row encoder's algorithms ([`super::bc4_rows`], the same bytes).
+/// `fast` and `normal` are the row encoder's algorithms ([`rows`], the same bytes).
 /// `best` searches both modes: the 8-entry mode by four least-squares rounds from the value
 /// range, a ±2 window, every pair within an inset/outset window whose size grows with the
 /// range, and a hill-climb; the 6-entry mode with explicit 0 and 255 over a window around the

@@ -18,10 +18,8 @@
 pub mod bc1;
 pub mod bc3;
 pub mod bc4;
-pub mod bc4_rows;
 pub mod bc5;
 pub mod bc7;
-pub mod color8;
 pub mod palette;
 
 use crate::error::{Error, Result};
@@ -157,7 +155,7 @@ pub fn encode(
         if let Some(fit) = bc4::row_fit(format, q) {
             // BC4/BC5 fast and normal: a block row per call, read straight from the level.
             for c in 0..unit / 8 {
-                bc4_rows::encode_row(rgba, w, h, by, c, fit, row, unit, 8 * c);
+                bc4::rows::encode_row(rgba, w, h, by, c, fit, row, unit, 8 * c);
             }
             return;
         }

@@ -29,13 +29,13 @@
 //! output texel: 2 for the box, 12 for Kaiser/Lanczos3, 8 for Mitchell), rows in parallel with
 //! rayon; outputs are byte-identical on any thread count.
 
+mod chain8;
 pub mod coverage;
-mod eight;
 pub mod filter;
 pub mod resample;
 pub mod srgb;
 
-pub use eight::{generate_mips8, MipChain8};
+pub use chain8::{generate_mips8, MipChain8};
 pub use filter::{AxisTaps, MipFilter, TapRuns, WrapMode};
 
 use crate::error::{Error, Result};

@@ -21,7 +21,7 @@
 //!
 //! Only opaque 4-colour blocks are coded here. Constant blocks (exact single-colour tables)
 //! and BC1 blocks with texels under the alpha cutoff (3-colour mode) go to the scalar
-//! [`super::bc1::encode_color`], chosen per block.
+//! [`super::encode_color`], chosen per block.
 //!
 //! The kernel is generic over its lane type: [`F8`] (eight `f32`, element-wise loops: the
 //! portable build), `avx::W8` (`__m256` intrinsics: the AVX2 + FMA build), `avx512::W16`
@@ -36,8 +36,8 @@
 //! Cost (`time_kernel` on a photo, loaded 2-core EPYC): `normal` ~23 ns/block AVX-512, ~31
 //! AVX2; `fast` ~20 / ~26.
 
-use super::bc1::{encode_color, ColorMode};
-use super::Quality;
+use super::{encode_color, ColorMode};
+use crate::bc::Quality;
 
 /// Blocks per kernel call.
 pub const LANES: usize = 8;
@@ -1164,7 +1164,7 @@ fn gather_full(
 }
 
 /// Encodes the colour blocks of block row `by` of an RGBA8 level (`width × height`, rows
-/// top first; edges replicated past the border as [`super::encode`] pads them) into `out`:
+/// top first; edges replicated past the border as [`crate::bc::encode`] pads them) into `out`:
 /// block `bx`'s 8 bytes at `out[bx * stride + offset..][..8]`. `mode` as for
 /// [`encode_color`]; `quality` must be `Fast` or `Normal` (the lane kernel's), and `wide`
 /// selects the AVX2 build (only when [`wide_kernel_available`]). Blocks that are constant,
@@ -1390,7 +1390,7 @@ mod tests {
     fn block_error(px: &[[u8; 4]; 16], b: &[u8; 8]) -> f32 {
         let c0 = u16::from_le_bytes([b[0], b[1]]);
         let c1 = u16::from_le_bytes([b[2], b[3]]);
-        let pal = super::super::palette::bc1_palette_f32(c0, c1, c0 > c1);
+        let pal = crate::bc::palette::bc1_palette_f32(c0, c1, c0 > c1);
         let bits = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
         (0..16)
             .map(|t| {
@@ -1413,7 +1413,7 @@ mod tests {
                     assert_eq!(&b[4..], &[0; 4], "one colour: index 0");
                 }
                 // The indices are the nearest palette entries (up to float ties).
-                let pal = super::super::palette::bc1_palette_f32(c0, c1, true);
+                let pal = crate::bc::palette::bc1_palette_f32(c0, c1, true);
                 let n = if c0 == c1 { 1 } else { 4 };
                 let bits = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
                 for t in 0..16 {
@@ -1443,7 +1443,7 @@ mod tests {
         let px: [[u8; 4]; 16] = std::array::from_fn(|t| if t % 5 < 2 { a } else { b });
         for q in [Quality::Fast, Quality::Normal] {
             let blk = encode_block_reference(&px, q);
-            let dec = super::super::bc1::decode_block(&blk);
+            let dec = crate::bc::bc1::decode_block(&blk);
             assert_eq!(dec, px, "{q:?}");
         }
     }
@@ -1477,7 +1477,7 @@ mod tests {
                         let mut out = vec![0u8; bw * 16];
                         encode_row(&rgba, w, h, by, mode, q, wide, &mut out, 16, 8);
                         for bx in 0..bw {
-                            let px = super::super::gather(&rgba, w, h, bx, by);
+                            let px = crate::bc::gather(&rgba, w, h, bx, by);
                             let opaque = mode.alpha_cutoff.is_none()
                                 || mode.four_only
                                 || px.iter().all(|p| p[3] >= mode.alpha_cutoff.unwrap_or(0));
@@ -1524,7 +1524,7 @@ mod timing {
             let (img, _) =
                 crate::io::image::read_image(std::path::Path::new(&path), crate::image::ColorSpace::Srgb)
                     .unwrap();
-            let rgba = super::super::rgba8_from_image(&img).unwrap();
+            let rgba = crate::bc::rgba8_from_image(&img).unwrap();
             let (w, h) = (img.width as usize, img.height as usize);
             groups.clear();
             for by in 0..h / 4 {
@@ -1542,8 +1542,8 @@ mod timing {
                 let mut ns = f64::INFINITY;
                 for _ in 0..10 {
                     let t = std::time::Instant::now();
-                    let opts = super::super::EncodeOptions { quality: q, alpha_cutoff: None };
-                    let _ = super::super::encode(
+                    let opts = crate::bc::EncodeOptions { quality: q, alpha_cutoff: None };
+                    let _ = crate::bc::encode(
                         crate::texture::TextureFormat::Bc1,
                         &rgba,
                         w as u32,
@@ -1560,12 +1560,12 @@ mod timing {
             let mut ns = f64::INFINITY;
             for _ in 0..30 {
                 let t = std::time::Instant::now();
-                let _ = super::super::encode(
+                let _ = crate::bc::encode(
                     crate::texture::TextureFormat::Bc1,
                     &vec![7u8; 512 * 512 * 4],
                     512,
                     512,
-                    super::super::EncodeOptions { quality: q, alpha_cutoff: None },
+                    crate::bc::EncodeOptions { quality: q, alpha_cutoff: None },
                 );
                 ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (128.0 * 128.0));
             }

@@ -711,7 +711,7 @@ mod tests {
         for v in test_blocks().into_iter().take(5 + 14) {
             for fit in [Fit::MinMax, Fit::Refit, Fit::Inset] {
                 let b = encode_values(&v, fit);
-                assert_eq!(super::super::bc4::decode_channel(&b), v, "{v:?} {fit:?}");
+                assert_eq!(super::super::decode_channel(&b), v, "{v:?} {fit:?}");
                 assert_eq!(exact_error(&v, &b), 0.0);
             }
         }
