@@ -1,6 +1,6 @@
 //! Sets the cfg `kiln_avx512` when the compiler has the AVX-512 intrinsics and target
 //! feature (stable since Rust 1.89; the workspace's MSRV is 1.85), for the AVX-512 build of
-//! the BC1/BC3 colour kernel (`bc::bc1::rows`). Older compilers build everything else.
+//! the BC1/BC3 colour kernel (`bc/bc1/rows/avx512.rs`) and the `Avx512` level of `simd`. Older compilers build everything else.
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(kiln_avx512)");

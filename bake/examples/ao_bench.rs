@@ -144,7 +144,7 @@ fn main() {
     std::fs::create_dir_all(&cache).expect("cache dir");
     let mut json_cases = Vec::new();
     let mut chart = Vec::new();
-    println!("kiln AO benchmark, {res}x{res}, wide kernel: {}", kiln_bake::ray::wide_kernel_available());
+    println!("kiln AO benchmark, {res}x{res}, kernels: {}", kiln_bake::simd::level());
     let rays_only = args.iter().any(|a| a == "--rays-only");
     for case in CASES.iter().filter(|c| cases.iter().any(|n| n == c.name)) {
         let mesh = read_mesh(&reference.join(case.mesh)).expect("mesh");

@@ -113,7 +113,7 @@ fn time(dir: &Path, case: &str, query: &str, quality: BuildQuality) {
         builds[1],
         walls[0],
         hits as f64 / rays.len().max(1) as f64,
-        kiln_bake::ray::wide_kernel_available()
+        kiln_bake::simd::x86_64_v3().is_some()
     );
 }
 

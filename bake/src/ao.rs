@@ -292,32 +292,17 @@ struct Sampling {
     distance: f32,
 }
 
-/// `(texel index, AO, rays traced)` of each sample, on the widest instruction set this CPU has.
-///
-/// The sampling and shading around the rays (the ray kernel has its own AVX2 dispatch) are
-/// compiled for x86-64-v3 (AVX2, FMA, BMI) as well as for the baseline. Instead of building the
-/// whole crate with `-C target-cpu`, which would make binaries fail on older CPUs, the kernel is
-/// compiled twice and chosen at run time. Both copies compute the same floats: Rust never
-/// contracts `a * b + c` into an FMA on its own, so the output does not depend on the CPU.
-/// Set `KILN_PORTABLE_KERNEL=1` to force the baseline copy (for benchmarks).
-fn shade(scene: &Scene, texels: &[TexelSample], width: u32, sampling: &Sampling) -> Vec<(u32, f32, u32)> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::ray::wide_kernel_available() {
-        // SAFETY: the CPU supports every feature the function is compiled with (checked above).
-        return unsafe { shade_x86_64_v3(scene, texels, width, sampling) };
-    }
-    shade_portable(scene, texels, width, sampling)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn shade_x86_64_v3(
-    scene: &Scene,
-    texels: &[TexelSample],
-    width: u32,
-    sampling: &Sampling,
-) -> Vec<(u32, f32, u32)> {
-    shade_portable(scene, texels, width, sampling)
+crate::simd::compile_twice! {
+    /// `(texel index, AO, rays traced)` of each sample, on the widest instruction set this CPU
+    /// has.
+    ///
+    /// The sampling and shading around the rays (the ray kernel has its own AVX2 dispatch) are
+    /// compiled for x86-64-v3 as well as for the baseline (`simd::compile_twice!`),
+    /// instead of building the whole crate with `-C target-cpu`, which would make binaries fail
+    /// on older CPUs. Both copies compute the same floats, so the output does not depend on the
+    /// CPU.
+    fn shade(scene: &Scene, texels: &[TexelSample], width: u32, sampling: &Sampling) -> Vec<(u32, f32, u32)> =
+        shade_portable;
 }
 
 #[inline(always)]
@@ -337,21 +322,10 @@ fn shade_portable(
     out
 }
 
-/// AO at vertex `v` (position `p`, unit normal `n`) and the rays it took, on the widest
-/// instruction set this CPU has (as [`shade`]).
-fn vertex_ao(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::ray::wide_kernel_available() {
-        // SAFETY: the CPU supports every feature the function is compiled with (checked above).
-        return unsafe { vertex_ao_x86_64_v3(scene, p, n, v, sampling) };
-    }
-    vertex_ao_portable(scene, p, n, v, sampling)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn vertex_ao_x86_64_v3(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) {
-    vertex_ao_portable(scene, p, n, v, sampling)
+crate::simd::compile_twice! {
+    /// AO at vertex `v` (position `p`, unit normal `n`) and the rays it took, on the widest
+    /// instruction set this CPU has (as [`shade`]).
+    fn vertex_ao(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) = vertex_ao_portable;
 }
 
 #[inline(always)]

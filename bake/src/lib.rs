@@ -17,6 +17,7 @@ pub mod normal_verify;
 pub mod normals;
 pub mod raster;
 pub mod ray;
+pub mod simd;
 pub mod tangent;
 pub mod texture;
 pub mod weld;

@@ -290,7 +290,7 @@ struct Tracer<'a> {
     front: f32,
     back: f32,
     opts: &'a NormalBakeOptions,
-    /// Whether tiles run the x86-64-v3 copy ([`crate::ray::wide_kernel_available`]).
+    /// Whether tiles run the x86-64-v3 copy ([`crate::simd::x86_64_v3`]).
     wide: bool,
     /// Whether the eight-lane shading applies (tangent space, with high normals).
     lanes8: bool,
@@ -570,19 +570,16 @@ struct TexelOut {
 /// into an FMA), so the map does not depend on the CPU; `KILN_PORTABLE_KERNEL=1` forces the
 /// baseline copy.
 fn bake_tile(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
-    #[cfg(target_arch = "x86_64")]
     if tracer.wide {
-        // SAFETY: `wide` is only set when the CPU supports every feature the function is
-        // compiled with.
-        return unsafe { bake_tile_x86_64_v3(tracer, raster, i, width) };
+        return bake_tile_x86_64_v3(tracer, raster, i, width);
     }
     bake_tile_impl::<false>(tracer, raster, i, width)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn bake_tile_x86_64_v3(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> {
-    bake_tile_impl::<true>(tracer, raster, i, width)
+crate::simd::compile_twice! {
+    /// `bake_tile_impl::<true>` compiled for x86-64-v3 where the CPU has it.
+    fn bake_tile_x86_64_v3(tracer: &Tracer, raster: &Rasterizer, i: usize, width: usize) -> Vec<TexelOut> =
+        bake_tile_impl::<false>, bake_tile_impl::<true>;
 }
 
 /// The texel of samples `k..end` (all of one texel) from their rays' results.
@@ -650,15 +647,14 @@ fn bake_tile_impl<const WIDE: bool>(
     tracer.trace_all(&samples, &mut traced);
     let mut out = Vec::with_capacity(samples.len());
     #[cfg(target_arch = "x86_64")]
-    if WIDE && tracer.lanes8 && raster.supersample() == 1 {
+    if let (true, Some(v3)) = (WIDE && tracer.lanes8 && raster.supersample() == 1, crate::simd::x86_64_v3()) {
         // One sample per texel: eight texels at a time on AVX2 lanes, the same bits as
         // `texel_out`; lanes that need a fallback (misses, degenerate frames, vanishing
         // normals) are computed by `texel_out` itself.
         let mut k = 0;
         while k < samples.len() {
             let end = (k + 8).min(samples.len());
-            // SAFETY: `WIDE` runs only on CPUs with AVX2; `tracer.lanes8` checked the meshes.
-            let (mask, rgb) = unsafe { lanes8::shade8(tracer, &samples[k..end], &traced[k..end]) };
+            let (mask, rgb) = lanes8::shade8(v3, tracer, &samples[k..end], &traced[k..end]);
             for j in k..end {
                 if mask >> (j - k) & 1 != 0 {
                     let s = &samples[j];
@@ -860,7 +856,7 @@ fn bake_normal_map_with(
         front,
         back,
         opts,
-        wide: wide && crate::ray::wide_kernel_available(),
+        wide: wide && crate::simd::x86_64_v3().is_some(),
         lanes8,
     };
     let width = opts.width as usize;

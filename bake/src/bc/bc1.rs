@@ -59,8 +59,7 @@ pub fn encode_row(
         }
         return;
     }
-    let wide = rows::wide_kernel_available();
-    rows::encode_row(rgba, width, height, by, mode, quality, wide, out, 8, 0);
+    rows::encode_row(rgba, width, height, by, mode, quality, out, 8, 0);
 }
 
 /// Per 8-bit value, the best 5- or 6-bit endpoint pair for one channel of a constant block:

@@ -46,8 +46,7 @@ pub fn encode_row(rgba: &[u8], width: usize, height: usize, by: usize, quality: 
     };
     super::bc4::rows::encode_row(rgba, width, height, by, 3, fit, out, 16, 0);
     let mode = ColorMode { four_only: true, alpha_cutoff: None };
-    let wide = super::bc1::rows::wide_kernel_available();
-    super::bc1::rows::encode_row(rgba, width, height, by, mode, quality, wide, out, 16, 8);
+    super::bc1::rows::encode_row(rgba, width, height, by, mode, quality, out, 16, 8);
 }
 
 #[cfg(test)]

@@ -133,6 +133,11 @@ pub fn generate_mips8(
     Ok(MipChain8 { levels, stats })
 }
 
+crate::simd::compile_twice! {
+    /// [`Texel::working_row`], on the widest build the CPU has.
+    fn working_row8(texel: Texel, input: &[u8], out: &mut [f32]) = Texel::working_row_body;
+}
+
 /// Where a fully transparent texel takes its colour from (see `super::Above`): level 0's codes
 /// (straight colour recomputed as the float chain does) or the 8-bit level above.
 #[derive(Clone, Copy)]
@@ -154,19 +159,7 @@ impl Texel {
     /// One row of level 0 in working form from its codes: the float chain's `working_row` of
     /// `k / 255` (linear light, colour × alpha when weighted).
     fn working_row(self, input: &[u8], out: &mut [f32]) {
-        #[cfg(target_arch = "x86_64")]
-        if resample::wide_kernel_available() {
-            // SAFETY: the CPU has AVX2 (checked by `wide_kernel_available`).
-            unsafe { self.working_row_avx2(input, out) };
-            return;
-        }
-        self.working_row_body(input, out)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2")]
-    unsafe fn working_row_avx2(self, input: &[u8], out: &mut [f32]) {
-        self.working_row_body(input, out)
+        working_row8(self, input, out)
     }
 
     #[inline(always)]

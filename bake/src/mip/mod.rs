@@ -408,21 +408,10 @@ fn parallel_copy(image: &Image) -> Image {
     }
 }
 
-/// One row of a colour level 0 in working form: linear light, colour times alpha when weighted.
-fn working_row(input: &[f32], out: &mut [f32], c: usize, layout: Layout) {
-    #[cfg(target_arch = "x86_64")]
-    if resample::wide_kernel_available() {
-        // SAFETY: the CPU has AVX2 (checked by `wide_kernel_available`).
-        unsafe { working_row_avx2(input, out, c, layout) };
-        return;
-    }
-    working_row_body(input, out, c, layout)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2")]
-unsafe fn working_row_avx2(input: &[f32], out: &mut [f32], c: usize, layout: Layout) {
-    working_row_body(input, out, c, layout)
+crate::simd::compile_twice! {
+    /// One row of a colour level 0 in working form: linear light, colour times alpha when
+    /// weighted.
+    fn working_row(input: &[f32], out: &mut [f32], c: usize, layout: Layout) = working_row_body;
 }
 
 #[inline(always)]

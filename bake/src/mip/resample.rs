@@ -14,9 +14,9 @@
 //!
 //! **Determinism.** Every output value is the same sequence of float operations (`0 + w₀·a₀ +
 //! w₁·a₁ + …` in tap order, no fused multiply-add) whatever the thread count and whichever
-//! kernel build runs: the kernels are compiled twice, for the x86-64 baseline and with AVX2
-//! (chosen at run time), and since IEEE multiplication and addition are exactly rounded the two
-//! builds give identical bits.
+//! kernel build runs: the kernels are compiled twice, for the x86-64 baseline and for
+//! x86-64-v3 (`simd::compile_twice!`, chosen at run time), and since IEEE
+//! multiplication and addition are exactly rounded the two builds give identical bits.
 //!
 //! Cost: `W_src·H_dst·T_v + W_dst·H_dst·T_h` multiply-adds per channel, where `T` is the tap count
 //! per output texel (2 for the box on even sizes, 12 for Lanczos3/Kaiser, 8 for Mitchell at 2×).
@@ -47,7 +47,7 @@ pub fn downsample(
     vertical: &TapRuns,
 ) -> Vec<f32> {
     assert_eq!(src.len(), src_w * vertical.src * channels, "image size does not match the runs");
-    downsample_with(Source::Image(src), src_w, channels, horizontal, vertical, wide_kernel_available())
+    downsample_with(Source::Image(src), src_w, channels, horizontal, vertical, true)
 }
 
 /// [`downsample`] from any [`Source`].
@@ -58,10 +58,11 @@ pub fn downsample_from(
     horizontal: &TapRuns,
     vertical: &TapRuns,
 ) -> Vec<f32> {
-    downsample_with(src, src_w, channels, horizontal, vertical, wide_kernel_available())
+    downsample_with(src, src_w, channels, horizontal, vertical, true)
 }
 
-/// [`downsample_from`] with the kernel build chosen by the caller (`wide`: AVX2 when the CPU has it).
+/// [`downsample_from`], on the widest kernel build the CPU has when `wide`, else on the
+/// baseline build.
 pub(crate) fn downsample_with(
     src: Source,
     src_w: usize,
@@ -101,16 +102,9 @@ pub(crate) fn downsample_with(
                     Source::Rows(fill) => cache.rows(&needed, fill),
                 };
                 let job = RowJob { plan: &plan, rows: &rows, weights: vertical.weights(y) };
-                #[cfg(target_arch = "x86_64")]
                 if wide {
-                    // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`).
-                    unsafe { row_avx2(job, &mut bufs) };
+                    row(job, &mut bufs);
                 } else {
-                    row_portable(job, &mut bufs);
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                {
-                    let _ = wide;
                     row_portable(job, &mut bufs);
                 }
                 for (o, &v) in out_row.iter_mut().zip(&bufs.out[..out_row_len]) {
@@ -205,20 +199,6 @@ impl RowCache {
     }
 }
 
-/// Whether the AVX2 build of the kernels can run here (and is not disabled by the environment
-/// variable `KILN_PORTABLE_KERNEL`, for comparisons). Both builds give identical results.
-pub fn wide_kernel_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        static WIDE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        *WIDE.get_or_init(|| {
-            std::is_x86_feature_detected!("avx2") && std::env::var_os("KILN_PORTABLE_KERNEL").is_none()
-        })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
 /// What every row of one level shares: the horizontal runs and the buffer layout they imply.
 struct RowPlan<'a> {
     h: &'a TapRuns,
@@ -274,12 +254,12 @@ struct RowJob<'a> {
     weights: &'a [f32],
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2")]
-unsafe fn row_avx2(job: RowJob, bufs: &mut Buffers) {
-    row_body(job, bufs)
+crate::simd::compile_twice! {
+    /// One output row, on the widest build the CPU has.
+    fn row(job: RowJob, bufs: &mut Buffers) = row_body;
 }
 
+/// One output row on the baseline build.
 fn row_portable(job: RowJob, bufs: &mut Buffers) {
     row_body(job, bufs)
 }
@@ -504,8 +484,8 @@ mod tests {
 
     #[test]
     fn wide_and_portable_kernels_agree_bit_for_bit() {
-        if !wide_kernel_available() {
-            println!("skipped: no AVX2 on this CPU (or KILN_PORTABLE_KERNEL is set)");
+        if crate::simd::x86_64_v3().is_none() {
+            println!("skipped: no x86-64-v3 on this CPU (or KILN_PORTABLE_KERNEL is set)");
             return;
         }
         for filter in MipFilter::ALL {

@@ -5,6 +5,7 @@
 
 use super::{Traced, Tracer};
 use crate::raster::TexelSample;
+use crate::simd::X86_64V3;
 use std::arch::x86_64::*;
 
 type F = __m256;
@@ -17,40 +18,49 @@ struct V {
     z: F,
 }
 
-// SAFETY for every helper: only called from `shade8`, whose caller guarantees AVX2.
+// Every helper's safety condition: the CPU has AVX2. They are only called from `shade8`, which
+// holds the token that proves it.
 #[inline(always)]
 unsafe fn add(a: F, b: F) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_add_ps(a, b) }
 }
 #[inline(always)]
 unsafe fn sub(a: F, b: F) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_sub_ps(a, b) }
 }
 #[inline(always)]
 unsafe fn mul(a: F, b: F) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_mul_ps(a, b) }
 }
 #[inline(always)]
 unsafe fn splat(v: f32) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_set1_ps(v) }
 }
 /// `v * s` (glam `Vec3 * f32`).
 #[inline(always)]
 unsafe fn scale(v: V, s: F) -> V {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { V { x: mul(v.x, s), y: mul(v.y, s), z: mul(v.z, s) } }
 }
 #[inline(always)]
 unsafe fn vadd(a: V, b: V) -> V {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { V { x: add(a.x, b.x), y: add(a.y, b.y), z: add(a.z, b.z) } }
 }
 /// glam `dot`: `(x·x' + y·y') + z·z'`.
 #[inline(always)]
 unsafe fn dot(a: V, b: V) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { add(add(mul(a.x, b.x), mul(a.y, b.y)), mul(a.z, b.z)) }
 }
 /// glam `cross`.
 #[inline(always)]
 unsafe fn cross(a: V, b: V) -> V {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe {
         V {
             x: sub(mul(a.y, b.z), mul(b.y, a.z)),
@@ -62,16 +72,19 @@ unsafe fn cross(a: V, b: V) -> V {
 /// glam `length`.
 #[inline(always)]
 unsafe fn length(a: V) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_sqrt_ps(dot(a, a)) }
 }
 /// Lanes where `v` is finite (not NaN, not ±∞).
 #[inline(always)]
 unsafe fn finite(v: F) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_andnot_ps(splat(-0.0), v), splat(f32::INFINITY)) }
 }
 /// glam `try_normalize`: the normalised vector, and the lanes where it is `Some`.
 #[inline(always)]
 unsafe fn try_normalize(v: V) -> (V, F) {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe {
         let rcp = _mm256_div_ps(splat(1.0), length(v));
         let ok = _mm256_and_ps(finite(rcp), _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()));
@@ -80,20 +93,24 @@ unsafe fn try_normalize(v: V) -> (V, F) {
 }
 #[inline(always)]
 unsafe fn splat3(x: f32, y: f32, z: f32) -> V {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { V { x: splat(x), y: splat(y), z: splat(z) } }
 }
 #[inline(always)]
 unsafe fn ld(a: &[f32; 8]) -> F {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { _mm256_loadu_ps(a.as_ptr()) }
 }
 #[inline(always)]
 unsafe fn vec(a: &[[f32; 8]; 3]) -> V {
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe { V { x: ld(&a[0]), y: ld(&a[1]), z: ld(&a[2]) } }
 }
 /// Lane `j` of each coordinate.
 #[inline(always)]
 unsafe fn lanes(v: V) -> [[f32; 8]; 3] {
     let mut out = [[0.0f32; 8]; 3];
+    // SAFETY: the CPU has AVX2 (see above).
     unsafe {
         _mm256_storeu_ps(out[0].as_mut_ptr(), v.x);
         _mm256_storeu_ps(out[1].as_mut_ptr(), v.y);
@@ -107,11 +124,12 @@ unsafe fn lanes(v: V) -> [[f32; 8]; 3] {
 /// lanes that hit and took no fallback (no vanishing interpolated normal, no degenerate
 /// frame, no zero texel sum). The caller computes the other lanes the scalar way.
 ///
-/// # Safety
-/// The CPU must have AVX2; `tracer.high` must have normals and `tracer.low` normals and
-/// tangents, all meshes valid (indices in range).
+/// Inlined into the caller (compiled for x86-64-v3). `tracer.high` must have normals and
+/// `tracer.low` normals and tangents (the caller's `lanes8` check), all meshes valid (indices
+/// in range: indexing is checked).
 #[inline(always)]
-pub(super) unsafe fn shade8(
+pub(super) fn shade8(
+    _: X86_64V3,
     tracer: &Tracer,
     samples: &[TexelSample],
     traced: &[Traced],
@@ -167,6 +185,7 @@ pub(super) unsafe fn shade8(
             }
         }
     }
+    // SAFETY: the token proves the CPU has AVX2; every helper needs only that.
     unsafe {
         // The low corners' normals (xyz) and tangents (xyzw), per corner.
         let (lnv, ltv, ltw): ([V; 3], [V; 3], [F; 3]) = if one_low {

@@ -3,8 +3,8 @@
 //! ray, nearer children are visited first and farther stack entries are dropped).
 //!
 //! Two implementations of the lane operations ([`Lanes`]) share one traversal: [`Portable`]
-//! (plain lane loops, any CPU) and, on x86-64, `Avx2` (`std::arch` intrinsics, used when the CPU
-//! has AVX2). They perform the same IEEE operations in the same order — sub, mul, add, div,
+//! (plain lane loops, any CPU) and, on x86-64, `Avx2` (`std::arch` intrinsics in
+//! `kernel/avx2.rs`, used when the CPU has x86-64-v3). They perform the same IEEE operations in the same order — sub, mul, add, div,
 //! compares, `max(a, b) = if a > b { a } else { b }` and `min(a, b) = if a < b { a } else { b }`
 //! (the SSE/AVX `max`/`min` semantics, NaN in `a` yields `b`), no FMA — so they return the same
 //! bits, and the traversal visits the same nodes in the same order with either.
@@ -18,6 +18,9 @@
 //! v1) and `v = V/|den|` (weight of v2).
 
 use super::bvh::{leaf_range, Node, Packet, Prepared, WideBvh, LEAF, PACKET, WIDTH};
+use crate::simd::X86_64V3;
+#[cfg(target_arch = "x86_64")]
+use avx2::Avx2;
 use glam::Vec3;
 use std::mem::MaybeUninit;
 
@@ -308,14 +311,14 @@ pub(super) fn occluded_bundle<L: Lanes>(
 /// [`closest`] on a stack of its own, with no closure in between: everything here is inlined
 /// into the caller, so it is compiled with the caller's target features (a closure would be a
 /// function of its own, compiled without them, and the AVX2 lanes would then run out of line).
-/// `wide` selects the AVX2 lanes; it must only be `true` on a CPU with AVX2.
+/// With `wide`, the AVX2 lanes.
 #[inline(always)]
 pub(super) fn closest_inline(
     bvh: &WideBvh,
     ray: RayPre,
     tmax: f32,
     accept: &mut impl FnMut(u32) -> bool,
-    wide: bool,
+    wide: Option<X86_64V3>,
 ) -> Best {
     let mut on_stack = [MaybeUninit::<Entry>::uninit(); INLINE_STACK];
     let mut on_heap = Vec::new();
@@ -326,10 +329,8 @@ pub(super) fn closest_inline(
         &mut on_heap
     };
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: the caller only passes `wide` on CPUs with AVX2.
-        let k = unsafe { Avx2::new(ray) };
-        return closest(bvh, &k, tmax, accept, stack);
+    if let Some(v3) = wide {
+        return closest(bvh, &Avx2::new(v3, ray), tmax, accept, stack);
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = wide;
@@ -422,12 +423,14 @@ fn walk_step<L: Lanes>(
             }
             let base = w.sp;
             for i in [a, b] {
+                // SAFETY: as above: within the capacity of the stack.
                 unsafe { stack.get_unchecked_mut(w.sp).write(Entry { node: node.child[i], t: tn[i] }) };
                 w.sp += 1;
             }
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
+                // SAFETY: as above: within the capacity of the stack.
                 unsafe { stack.get_unchecked_mut(w.sp).write(Entry { node: node.child[i], t: tn[i] }) };
                 w.sp += 1;
             }
@@ -486,15 +489,15 @@ fn walk_step<L: Lanes>(
 /// chain of dependent loads and tests, and the other ray's step can run while one waits. Each
 /// ray gets exactly [`closest`]'s answer on its own (`None` rays find nothing); `accept` gets
 /// the ray's index (0 or 1) and a triangle id. Everything is inlined into the caller, with no
-/// closure holding lane code, so it takes the caller's target features; `wide` selects the
-/// AVX2 lanes and must only be `true` on a CPU with AVX2.
+/// closure holding lane code, so it takes the caller's target features; with `wide`, the
+/// AVX2 lanes.
 #[inline(always)]
 pub(super) fn closest2_inline(
     bvh: &WideBvh,
     rays: [Option<RayPre>; 2],
     tmax: [f32; 2],
     accept: &mut impl FnMut(usize, u32) -> bool,
-    wide: bool,
+    wide: Option<X86_64V3>,
 ) -> [Best; 2] {
     let mut on_stack = [[MaybeUninit::<Entry>::uninit(); INLINE_STACK]; 2];
     let mut on_heap = [Vec::new(), Vec::new()];
@@ -511,9 +514,8 @@ pub(super) fn closest2_inline(
     let dummy = RayPre::with_inverse([0.0; 3], [0.0, 0.0, 1.0], [f32::INFINITY, f32::INFINITY, 1.0]);
     let (r0, r1) = (rays[0].unwrap_or(dummy), rays[1].unwrap_or(dummy));
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: the caller only passes `wide` on CPUs with AVX2.
-        let (k0, k1) = unsafe { (Avx2::new(r0), Avx2::new(r1)) };
+    if let Some(v3) = wide {
+        let (k0, k1) = (Avx2::new(v3, r0), Avx2::new(v3, r1));
         return closest2(bvh, [&k0, &k1], [rays[0].is_some(), rays[1].is_some()], tmax, accept, s0, s1);
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -549,170 +551,4 @@ fn closest2<L: Lanes>(
 }
 
 #[cfg(target_arch = "x86_64")]
-pub(super) use avx2::Avx2;
-
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    //! The lane operations in AVX2 intrinsics (8-lane nodes in `__m256`, 4-lane packets in
-    //! `__m128`). Only constructed when the CPU has AVX2 (`super::super::wide_kernel_available`),
-    //! and only used inside functions compiled with those features.
-
-    use super::{Lanes, Node, Packet, RayPre, PACKET, WIDTH};
-    use std::arch::x86_64::*;
-
-    /// The ray's values broadcast across lanes.
-    pub(in crate::ray) struct Avx2 {
-        ray: RayPre,
-        o8: [__m256; 3],
-        inv8: [__m256; 3],
-        o4: [__m128; 3],
-        d4: [__m128; 3],
-    }
-
-    impl Avx2 {
-        /// # Safety
-        /// The CPU must support AVX2.
-        #[inline(always)]
-        pub unsafe fn new(ray: RayPre) -> Avx2 {
-            unsafe {
-                // Written out, not with `map`: the closures would be functions of their own,
-                // compiled without AVX, and the broadcasts would become calls.
-                let [ox, oy, oz] = ray.o;
-                let [ix, iy, iz] = ray.inv;
-                let [dx, dy, dz] = ray.d;
-                Avx2 {
-                    ray,
-                    o8: [_mm256_set1_ps(ox), _mm256_set1_ps(oy), _mm256_set1_ps(oz)],
-                    inv8: [_mm256_set1_ps(ix), _mm256_set1_ps(iy), _mm256_set1_ps(iz)],
-                    o4: [_mm_set1_ps(ox), _mm_set1_ps(oy), _mm_set1_ps(oz)],
-                    d4: [_mm_set1_ps(dx), _mm_set1_ps(dy), _mm_set1_ps(dz)],
-                }
-            }
-        }
-    }
-
-    impl Lanes for Avx2 {
-        #[inline(always)]
-        fn node(&self, node: &Node, tmax: f32, tn: &mut [f32; WIDTH]) -> u32 {
-            // SAFETY: `Avx2` exists only on CPUs with AVX2; `Node` is 32-byte aligned.
-            unsafe {
-                let p = node.planes.as_ptr() as *const f32;
-                let r = &self.ray;
-                let mut t0 = _mm256_setzero_ps();
-                let mut t1 = _mm256_set1_ps(tmax);
-                for a in (0..3).rev() {
-                    let n = _mm256_load_ps(p.add(r.near[a] * WIDTH));
-                    let f = _mm256_load_ps(p.add((r.near[a] ^ 1) * WIDTH));
-                    let n = _mm256_mul_ps(_mm256_sub_ps(n, self.o8[a]), self.inv8[a]);
-                    let f = _mm256_mul_ps(_mm256_sub_ps(f, self.o8[a]), self.inv8[a]);
-                    t0 = _mm256_max_ps(n, t0);
-                    t1 = _mm256_min_ps(f, t1);
-                }
-                _mm256_storeu_ps(tn.as_mut_ptr(), t0);
-                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32
-            }
-        }
-
-        #[inline(always)]
-        fn packet_any(&self, p: &Packet, tmax: f32, skip: u32) -> u32 {
-            // SAFETY: as in `node`; `Packet` is 16-byte aligned.
-            unsafe {
-                let (m, t) = self.packet(p);
-                if m == 0 {
-                    return 0;
-                }
-                let lt = _mm_cmp_ps::<_CMP_LT_OQ>(t, _mm_set1_ps(tmax));
-                let ids = _mm_load_si128(p.id.as_ptr() as *const __m128i);
-                let same = _mm_castsi128_ps(_mm_cmpeq_epi32(ids, _mm_set1_epi32(skip as i32)));
-                m & _mm_movemask_ps(_mm_andnot_ps(same, lt)) as u32
-            }
-        }
-
-        #[inline(always)]
-        fn packet_closest_uv(
-            &self,
-            p: &Packet,
-            tmax: f32,
-            t: &mut [f32; PACKET],
-            uva: &mut [[f32; PACKET]; 3],
-        ) -> u32 {
-            // SAFETY: as in `packet_any`.
-            unsafe {
-                let (m, tv, u, v, abs) = self.packet_parts(p);
-                if m == 0 {
-                    return 0;
-                }
-                _mm_storeu_ps(t.as_mut_ptr(), tv);
-                _mm_storeu_ps(uva[0].as_mut_ptr(), u);
-                _mm_storeu_ps(uva[1].as_mut_ptr(), v);
-                _mm_storeu_ps(uva[2].as_mut_ptr(), abs);
-                m & _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(tv, _mm_set1_ps(tmax))) as u32
-            }
-        }
-
-        #[inline(always)]
-        fn packet_closest(&self, p: &Packet, tmax: f32, t: &mut [f32; PACKET]) -> u32 {
-            // SAFETY: as in `packet_any`.
-            unsafe {
-                let (m, tv) = self.packet(p);
-                if m == 0 {
-                    return 0;
-                }
-                _mm_storeu_ps(t.as_mut_ptr(), tv);
-                m & _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(tv, _mm_set1_ps(tmax))) as u32
-            }
-        }
-    }
-
-    impl Avx2 {
-        /// The lanes the ray crosses (any `t > 0`) and their `t` (meaningful in those lanes).
-        #[inline(always)]
-        unsafe fn packet(&self, p: &Packet) -> (u32, __m128) {
-            let (m, t, _, _, _) = unsafe { self.packet_parts(p) };
-            (m, t)
-        }
-
-        /// [`Avx2::packet`] and the lanes' `U`, `V` and `|den|` (meaningful where crossed).
-        #[inline(always)]
-        unsafe fn packet_parts(&self, p: &Packet) -> (u32, __m128, __m128, __m128, __m128) {
-            unsafe {
-                let ld = |a: &[f32; PACKET]| _mm_load_ps(a.as_ptr());
-                let [ox, oy, oz] = self.o4;
-                let [dx, dy, dz] = self.d4;
-                let cx = _mm_sub_ps(ld(&p.v0[0]), ox);
-                let cy = _mm_sub_ps(ld(&p.v0[1]), oy);
-                let cz = _mm_sub_ps(ld(&p.v0[2]), oz);
-                let rx = _mm_sub_ps(_mm_mul_ps(cy, dz), _mm_mul_ps(cz, dy));
-                let ry = _mm_sub_ps(_mm_mul_ps(cz, dx), _mm_mul_ps(cx, dz));
-                let rz = _mm_sub_ps(_mm_mul_ps(cx, dy), _mm_mul_ps(cy, dx));
-                let (nx, ny, nz) = (ld(&p.ng[0]), ld(&p.ng[1]), ld(&p.ng[2]));
-                let dot = |ax: __m128, ay: __m128, az: __m128, bx: __m128, by: __m128, bz: __m128| {
-                    _mm_add_ps(_mm_add_ps(_mm_mul_ps(ax, bx), _mm_mul_ps(ay, by)), _mm_mul_ps(az, bz))
-                };
-                let den = dot(nx, ny, nz, dx, dy, dz);
-                let sign = _mm_set1_ps(-0.0);
-                let s = _mm_and_ps(den, sign);
-                let abs = _mm_andnot_ps(sign, den);
-                let u = _mm_xor_ps(dot(ld(&p.e2[0]), ld(&p.e2[1]), ld(&p.e2[2]), rx, ry, rz), s);
-                let v = _mm_xor_ps(dot(ld(&p.f1[0]), ld(&p.f1[1]), ld(&p.f1[2]), rx, ry, rz), s);
-                let tt = _mm_xor_ps(dot(nx, ny, nz, cx, cy, cz), s);
-                let zero = _mm_setzero_ps();
-                let ok = _mm_and_ps(
-                    _mm_and_ps(_mm_cmp_ps::<_CMP_NEQ_UQ>(den, zero), _mm_cmp_ps::<_CMP_GE_OQ>(u, zero)),
-                    _mm_and_ps(
-                        _mm_cmp_ps::<_CMP_GE_OQ>(v, zero),
-                        _mm_and_ps(
-                            _mm_cmp_ps::<_CMP_LE_OQ>(_mm_add_ps(u, v), abs),
-                            _mm_cmp_ps::<_CMP_GT_OQ>(tt, zero),
-                        ),
-                    ),
-                );
-                let m = _mm_movemask_ps(ok) as u32;
-                if m == 0 {
-                    return (0, zero, zero, zero, zero);
-                }
-                (m, _mm_div_ps(tt, abs), u, v, abs)
-            }
-        }
-    }
-}
+pub(super) mod avx2;

@@ -21,8 +21,8 @@
 //! - Closest-hit ties (two triangles at exactly the same `t`, e.g. a ray through a shared edge)
 //!   go to the lower triangle id, so results do not depend on the traversal order.
 //!
-//! Determinism: the kernel exists twice, a portable one and, on x86-64 CPUs with AVX2, one in
-//! `std::arch` intrinsics ([`wide_kernel_available`]). Both perform the same IEEE operations in
+//! Determinism: the kernel exists twice, a portable one and, on x86-64-v3 CPUs, one in
+//! `std::arch` intrinsics (`kernel/avx2.rs`, chosen by [`crate::simd::level`]). Both perform the same IEEE operations in
 //! the same order (no FMA), so results are bit-identical whichever runs, on any thread count.
 //!
 //! Traps the kernel avoids, and which matter to anyone changing it:
@@ -54,6 +54,7 @@ mod sah;
 mod tests;
 
 use crate::mesh::Mesh;
+use crate::simd::{self, X86_64V3};
 #[cfg(test)]
 use bvh::Prepared;
 use bvh::{Triangles, WideBvh};
@@ -82,8 +83,8 @@ pub struct Scene {
     offsets: Vec<u32>,
     /// Bounding-box diagonal of all triangles, world units.
     diagonal: f32,
-    /// Whether the AVX2 kernel runs ([`wide_kernel_available`]).
-    wide: bool,
+    /// The AVX2 kernel runs with this token ([`crate::simd::x86_64_v3`]).
+    wide: Option<X86_64V3>,
 }
 
 /// Which binary BVH the wide BVH is collapsed from: build time against traversal speed.
@@ -134,7 +135,7 @@ impl Scene {
         offsets.push(total);
         let tris = Triangles::new(meshes, &offsets);
         let diagonal = tris.corners.diagonal();
-        Scene { bvh: WideBvh::build(tris, quality), offsets, diagonal, wide: wide_kernel_available() }
+        Scene { bvh: WideBvh::build(tris, quality), offsets, diagonal, wide: simd::x86_64_v3() }
     }
 
     /// Total number of triangles over all meshes.
@@ -179,9 +180,8 @@ impl Scene {
         let Some(bvh) = &self.bvh else { return false };
         let Some(ray) = RayPre::new(origin, dir) else { return false };
         #[cfg(target_arch = "x86_64")]
-        if self.wide {
-            // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
-            return unsafe { occluded_avx2(bvh, ray, max_distance, skip) };
+        if let Some(v3) = self.wide {
+            return kernel::avx2::occluded(v3, bvh, ray, max_distance, skip);
         }
         kernel::with_stack(bvh.stack_capacity, |s| {
             kernel::occluded(bvh, &Portable(ray), max_distance, skip, s)
@@ -206,9 +206,8 @@ impl Scene {
             return 0;
         }
         #[cfg(target_arch = "x86_64")]
-        if self.wide {
-            // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
-            return unsafe { occluded_bundle_avx2(bvh, origin, dirs, count, max_distance, skip) };
+        if let Some(v3) = self.wide {
+            return kernel::avx2::occluded_bundle(v3, bvh, origin, dirs, count, max_distance, skip);
         }
         kernel::with_stack(bvh.stack_capacity, |s| {
             kernel::occluded_bundle(bvh, origin, dirs, count, max_distance, skip, Portable, s)
@@ -221,50 +220,6 @@ impl Scene {
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, max_distance: f32, skip: u32) -> Option<Hit> {
         self.closest_hit_where(origin, dir, max_distance, |id| id != skip)
     }
-}
-
-/// [`kernel::occluded`] on the AVX2 lanes.
-///
-/// # Safety
-/// The CPU must support AVX2, FMA, BMI1/2, LZCNT and POPCNT.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn occluded_avx2(bvh: &WideBvh, ray: RayPre, tmax: f32, skip: u32) -> bool {
-    // SAFETY: the caller guarantees AVX2.
-    let k = unsafe { kernel::Avx2::new(ray) };
-    kernel::with_stack(bvh.stack_capacity, |s| kernel::occluded(bvh, &k, tmax, skip, s))
-}
-
-/// [`kernel::occluded_bundle`] on the AVX2 lanes.
-///
-/// # Safety
-/// As [`occluded_avx2`].
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn occluded_bundle_avx2(
-    bvh: &WideBvh,
-    origin: Vec3,
-    dirs: &[[f32; BUNDLE]; 3],
-    count: usize,
-    tmax: f32,
-    skip: u32,
-) -> u32 {
-    // The closures are written here so that they are compiled with this function's features.
-    kernel::with_stack(bvh.stack_capacity, |s| {
-        // SAFETY: the caller guarantees AVX2.
-        kernel::occluded_bundle(bvh, origin, dirs, count, tmax, skip, |r| unsafe { kernel::Avx2::new(r) }, s)
-    })
-}
-
-/// [`kernel::closest`] on the AVX2 lanes.
-///
-/// # Safety
-/// As [`occluded_avx2`].
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn closest_avx2(bvh: &WideBvh, ray: RayPre, tmax: f32, accept: &mut impl FnMut(u32) -> bool) -> Best {
-    // The caller guarantees AVX2.
-    kernel::closest_inline(bvh, ray, tmax, accept, true)
 }
 
 impl Scene {
@@ -295,12 +250,10 @@ impl Scene {
         let bvh = self.bvh.as_ref()?;
         let ray = RayPre::new(origin, dir)?;
         #[cfg(target_arch = "x86_64")]
-        if self.wide {
-            // SAFETY: `wide` is only set when the CPU has AVX2 and the other v3 features.
-            let best = unsafe { closest_avx2(bvh, ray, max_distance, &mut accept) };
-            return hit_record(best);
+        if let Some(v3) = self.wide {
+            return hit_record(kernel::avx2::closest(v3, bvh, ray, max_distance, &mut accept));
         }
-        let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, false);
+        let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, None);
         hit_record(best)
     }
 
@@ -319,7 +272,6 @@ impl Scene {
     ) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let ray = RayPre::new(origin, dir)?;
-        // `wide` is only set when the CPU has AVX2 and the other v3 features.
         let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, self.wide);
         hit_record(best)
     }
@@ -338,7 +290,6 @@ impl Scene {
     ) -> [Option<Hit>; 2] {
         let Some(bvh) = self.bvh.as_ref() else { return [None, None] };
         let rays = [RayPre::new(origins[0], dirs[0]), RayPre::new(origins[1], dirs[1])];
-        // `wide` is only set when the CPU has AVX2 and the other v3 features.
         let [b0, b1] = kernel::closest2_inline(bvh, rays, max_distances, &mut accept, self.wide);
         [hit_record(b0), hit_record(b1)]
     }
@@ -346,38 +297,9 @@ impl Scene {
     /// The portable kernel whatever the CPU (for tests comparing the kernels).
     #[cfg(test)]
     fn with_portable_kernel(mut self) -> Scene {
-        self.wide = false;
+        self.wide = None;
         self
     }
-}
-
-/// Whether the x86-64-v3 ray kernel (AVX2 intrinsics; the CPU must also have FMA, BMI1/2,
-/// LZCNT and POPCNT, as x86-64-v3 defines) can run on this CPU, and is not disabled by the
-/// environment variable `KILN_PORTABLE_KERNEL` (for benchmarks). Checked once.
-///
-/// Both kernels compute the same floats (the same IEEE operations in the same order; Rust never
-/// contracts `a * b + c` into an FMA by itself), so outputs do not depend on the CPU. Callers
-/// such as the AO baker also compile their own per-ray loops for x86-64-v3 behind this check.
-#[cfg(target_arch = "x86_64")]
-pub fn wide_kernel_available() -> bool {
-    use std::sync::OnceLock;
-    static AVAILABLE: OnceLock<bool> = OnceLock::new();
-    *AVAILABLE.get_or_init(|| {
-        std::env::var_os("KILN_PORTABLE_KERNEL").is_none()
-            && is_x86_feature_detected!("avx")
-            && is_x86_feature_detected!("avx2")
-            && is_x86_feature_detected!("fma")
-            && is_x86_feature_detected!("bmi1")
-            && is_x86_feature_detected!("bmi2")
-            && is_x86_feature_detected!("lzcnt")
-            && is_x86_feature_detected!("popcnt")
-    })
-}
-
-/// On other architectures there is one kernel.
-#[cfg(not(target_arch = "x86_64"))]
-pub fn wide_kernel_available() -> bool {
-    false
 }
 
 /// The [`Hit`] of a closest-hit query's result, its barycentrics from the `U`, `V` and `|den|`

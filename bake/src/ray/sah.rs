@@ -452,26 +452,14 @@ impl Binner {
     /// gives 0, as a saturating float-to-integer cast does).
     #[inline(always)]
     fn bins(&self, c: Vec3A) -> [usize; 3] {
+        let v = (c - self.min) * self.scale;
         #[cfg(target_arch = "x86_64")]
         {
-            use std::arch::x86_64::*;
-            let v: __m128 = ((c - self.min) * self.scale).into();
-            // SAFETY: SSE2 is part of the x86-64 baseline.
-            unsafe {
-                // `max` before `min`: maxps returns its second operand (0) for a NaN lane.
-                let v = _mm_min_ps(_mm_max_ps(v, _mm_setzero_ps()), _mm_set1_ps((BINS - 1) as f32));
-                let k = _mm_cvttps_epi32(v);
-                [
-                    _mm_cvtsi128_si32(k) as usize,
-                    _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b01>(k)) as usize,
-                    _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b10>(k)) as usize,
-                ]
-            }
+            sse2::bins(v)
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
-            let v = (c - self.min) * self.scale;
-            [v.x, v.y, v.z].map(|x| (x as usize).min(BINS - 1))
+            bins_portable(v)
         }
     }
 
@@ -479,23 +467,29 @@ impl Binner {
     /// round trip of the indices through memory).
     #[inline(always)]
     fn below(&self, c: Vec3A, a: usize, k: usize) -> bool {
+        let v = (c - self.min) * self.scale;
         #[cfg(target_arch = "x86_64")]
         {
-            use std::arch::x86_64::*;
-            let v: __m128 = ((c - self.min) * self.scale).into();
-            // SAFETY: SSE2 is part of the x86-64 baseline.
-            unsafe {
-                let v = _mm_min_ps(_mm_max_ps(v, _mm_setzero_ps()), _mm_set1_ps((BINS - 1) as f32));
-                let lt = _mm_cmplt_epi32(_mm_cvttps_epi32(v), _mm_set1_epi32(k as i32));
-                (_mm_movemask_ps(_mm_castsi128_ps(lt)) >> a) & 1 != 0
-            }
+            sse2::below(v, a, k)
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
-            self.bins(c)[a] < k
+            bins_portable(v)[a] < k
         }
     }
 }
+
+/// The bins of the scaled offsets `v` (see [`Binner::bins`]) in plain Rust: the twin of
+/// `sah/sse2.rs`, which the tests compare with it.
+#[cfg(any(test, not(target_arch = "x86_64")))]
+#[inline(always)]
+fn bins_portable(v: Vec3A) -> [usize; 3] {
+    [v.x, v.y, v.z].map(|x| (x as usize).min(BINS - 1))
+}
+
+/// The bin lookups in SSE2 intrinsics.
+#[cfg(target_arch = "x86_64")]
+mod sse2;
 
 #[cfg(test)]
 pub(super) mod tests {

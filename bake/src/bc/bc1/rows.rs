@@ -1,4 +1,5 @@
-//! BC1/BC3 colour blocks eight at a time, for the `fast` and `normal` qualities.
+//! The BC1/BC3 colour row encoder: colour blocks eight at a time, for the `fast` and `normal`
+//! qualities.
 //!
 //! The blocks of a row are encoded in groups of [`LANES`], structure of arrays: lane `l` of
 //! every vector holds block `bx0 + l`, so each step below is one vector operation for eight
@@ -24,47 +25,24 @@
 //! [`super::encode_color`], chosen per block.
 //!
 //! The kernel is generic over its lane type: [`F8`] (eight `f32`, element-wise loops: the
-//! portable build), `avx::W8` (`__m256` intrinsics: the AVX2 + FMA build), `avx512::W16`
-//! (`__m512`: sixteen blocks, two groups, per call where the CPU has AVX-512F; compiled when
-//! rustc has those intrinsics, see `bake/build.rs`) and plain `f32` (one block: the scalar
-//! reference of the tests). Every step is an IEEE-exact element-wise operation (add, mul, div,
-//! compare, select; Rust never fuses `a * b + c`), and the sums that the SIMD builds do fuse
+//! portable build), `W8` in `rows/avx2.rs` (`__m256` intrinsics: the x86-64-v3 build), `W16`
+//! in `rows/avx512.rs` (`__m512`: sixteen blocks, two groups, per call where the CPU has
+//! AVX-512F; compiled when rustc has those intrinsics, see `bake/build.rs`) and plain `f32`
+//! (one block: the scalar reference of the tests). Every step is an IEEE-exact element-wise
+//! operation (add, mul, div, compare, select; Rust never fuses `a * b + c`), and the sums that
+//! the SIMD builds do fuse
 //! are exact integers (so fused and unfused agree), so every build and lane type gives the
-//! same bits. The build is chosen at run time ([`wide_kernel_available`],
-//! [`wide16_available`]).
+//! same bits. The build is chosen at run time ([`crate::simd::level`]).
 //!
 //! Cost (`time_kernel` on a photo, loaded 2-core EPYC): `normal` ~23 ns/block AVX-512, ~31
 //! AVX2; `fast` ~20 / ~26.
 
 use super::{encode_color, ColorMode};
 use crate::bc::Quality;
+use crate::simd::{self, Avx512, X86_64V3};
 
 /// Blocks per kernel call.
 pub const LANES: usize = 8;
-
-/// Whether the AVX2 build of the kernel runs here: AVX2 and FMA, and not when the environment
-/// variable `KILN_PORTABLE_KERNEL` is set, for comparisons. Both builds give identical bytes.
-pub fn wide_kernel_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        crate::mip::resample::wide_kernel_available() && std::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
-/// Whether the AVX-512 build (sixteen blocks per call) runs here: AVX-512F and
-/// [`wide_kernel_available`]. It gives the same bytes as the others.
-pub fn wide16_available() -> bool {
-    #[cfg(all(target_arch = "x86_64", kiln_avx512))]
-    {
-        #[allow(clippy::incompatible_msrv)] // only built by compilers that have it (build.rs)
-        let avx512 = std::is_x86_feature_detected!("avx512f");
-        wide_kernel_available() && avx512
-    }
-    #[cfg(not(all(target_arch = "x86_64", kiln_avx512)))]
-    false
-}
 
 /// The arithmetic the kernel needs from a lane type.
 trait Lane:
@@ -97,12 +75,11 @@ trait Lane:
 
 /// `floor(v)` of a value that a NaN-safe clamp has put in `0.0..=256.0` (all callers: a
 /// `max(0)`, which maps NaN to 0, then a `min`). Not `as i32`: Rust's `as` saturates, which
-/// LLVM does not vectorize (one call per lane); the unchecked conversion is one instruction.
+/// LLVM does not vectorize (one call per lane); [`simd::trunc_clamped`] is one instruction.
 #[inline(always)]
 fn floor_clamped(v: f32) -> f32 {
     debug_assert!((0.0..=256.0).contains(&v));
-    // SAFETY: `v` is finite and in 0..=256 (see above), so it fits an i32.
-    unsafe { v.to_int_unchecked::<i32>() as f32 }
+    simd::trunc_clamped::<256>(v)
 }
 
 impl Lane for f32 {
@@ -162,6 +139,12 @@ impl Lane for f32 {
 }
 
 /// Eight `f32` lanes, one block each.
+///
+/// Not shared with BC7's `R8` (the other portable eight-lane type): each is the exact operation
+/// set of its kernel's [`Lane`]-style interface (here: `i32` masks as `_mm256_cmp_ps` gives,
+/// `min`/`max` with `minps` operand order, to match `W8` and `W16`), and it is this shape of
+/// per-lane loops that LLVM vectorizes in the portable build; a common type would change both
+/// kernels' code for no change in what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(align(32))]
 pub struct F8(pub [f32; LANES]);
@@ -339,343 +322,12 @@ macro_rules! sixteen {
 #[cfg(target_arch = "x86_64")]
 use sixteen;
 
-/// Eight `f32` lanes in one AVX register, for the AVX2 build: one instruction per operation
-/// (LLVM's auto-vectorizer turned [`F8`]'s per-lane loops into transposes in places: the
-/// texel conversion, the candidate selection). The same IEEE operations as [`F8`], so the
-/// same bits: `min`/`max` return the second operand on NaN as `minps`/`maxps` do, `select`
-/// reads all-ones or zero masks.
 #[cfg(target_arch = "x86_64")]
-mod avx {
-    use super::Lane;
-    use std::arch::x86_64::*;
-
-    /// Eight lanes in a `__m256`. Only created inside `kernel_group`'s AVX2 function, which
-    /// runs only where [`super::wide_kernel_available`] said the CPU has AVX2; that is what
-    /// makes the `unsafe` intrinsic calls below sound.
-    #[derive(Clone, Copy)]
-    pub(super) struct W8(pub(super) __m256);
-
-    macro_rules! w8_binop {
-        ($tr:ident, $f:ident, $op:ident) => {
-            impl std::ops::$tr for W8 {
-                type Output = W8;
-                #[inline(always)]
-                fn $f(self, o: W8) -> W8 {
-                    // SAFETY: see `W8`.
-                    unsafe { W8($op(self.0, o.0)) }
-                }
-            }
-        };
-    }
-    w8_binop!(Add, add, _mm256_add_ps);
-    w8_binop!(Sub, sub, _mm256_sub_ps);
-    w8_binop!(Mul, mul, _mm256_mul_ps);
-    w8_binop!(Div, div, _mm256_div_ps);
-
-    impl Lane for W8 {
-        /// All ones or zero per lane.
-        type Mask = __m256;
-        #[inline(always)]
-        fn splat(v: f32) -> Self {
-            // SAFETY: see `W8`.
-            unsafe { W8(_mm256_set1_ps(v)) }
-        }
-        #[inline(always)]
-        fn lt(self, o: Self) -> __m256 {
-            // SAFETY: see `W8`. Ordered, quiet: false on NaN, as `<`.
-            unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0) }
-        }
-        #[inline(always)]
-        fn and(a: __m256, b: __m256) -> __m256 {
-            // SAFETY: see `W8`.
-            unsafe { _mm256_and_ps(a, b) }
-        }
-        #[inline(always)]
-        fn select(m: __m256, a: Self, b: Self) -> Self {
-            // SAFETY: see `W8`.
-            unsafe { W8(_mm256_blendv_ps(b.0, a.0, m)) }
-        }
-        #[inline(always)]
-        fn min(self, o: Self) -> Self {
-            // SAFETY: see `W8`. `minps` gives the second operand unless `self < o`.
-            unsafe { W8(_mm256_min_ps(self.0, o.0)) }
-        }
-        #[inline(always)]
-        fn max(self, o: Self) -> Self {
-            // SAFETY: see `W8`. `maxps` gives the second operand unless `self > o`.
-            unsafe { W8(_mm256_max_ps(self.0, o.0)) }
-        }
-        #[inline(always)]
-        fn abs(self) -> Self {
-            // SAFETY: see `W8`.
-            unsafe { W8(_mm256_and_ps(self.0, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX)))) }
-        }
-        #[inline(always)]
-        fn floor_clamped(self) -> Self {
-            // SAFETY: see `W8`. `floor`: the same as `floor_clamped`'s truncation on 0..=256.
-            unsafe { W8(_mm256_round_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
-        }
-        #[inline(always)]
-        fn mul_add_exact(self, b: Self, c: Self) -> Self {
-            // SAFETY: see `W8` (the AVX2 build needs FMA too). Exact results: fused = unfused.
-            unsafe { W8(_mm256_fmadd_ps(self.0, b.0, c.0)) }
-        }
-        #[inline(always)]
-        fn all_zero(self) -> bool {
-            // SAFETY: see `W8`. Unordered `!=`: true on NaN, as `!=`.
-            unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_NEQ_UQ>(self.0, _mm256_setzero_ps())) == 0 }
-        }
-    }
-
-    /// The kernel's texels from `px` (RGB bytes of each lane's texel, little-endian RGBA):
-    /// `x[t][k]` = channel `k` of texel `t`, one block per lane.
-    #[inline(always)]
-    pub(super) fn texels(px: &[[u32; super::LANES]; 16]) -> [[W8; 3]; 16] {
-        // SAFETY: see `W8`; `px[t]` is 32 bytes.
-        unsafe {
-            let m = _mm256_set1_epi32(255);
-            // Built in place (a loop over an uninitialised array was copied after).
-            super::sixteen!(|t| {
-                let v = _mm256_loadu_si256(px[t].as_ptr().cast());
-                [
-                    W8(_mm256_cvtepi32_ps(_mm256_and_si256(v, m))),
-                    W8(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<8>(v), m))),
-                    W8(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<16>(v), m))),
-                ]
-            })
-        }
-    }
-
-    /// The blocks of the kernel's result: the bytes of `super::pack(super::outputs(..))`,
-    /// with the index bits put together in integers (a byte table maps positions to indices).
-    #[inline(always)]
-    pub(super) fn blocks((w0, w1, pos): (W8, W8, [W8; 16])) -> [[u8; 8]; super::LANES] {
-        // SAFETY: see `W8`; each store is 32 bytes into a `[u32; 8]`.
-        unsafe {
-            let lut = _mm256_setr_epi8(
-                0, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-                0,
-            );
-            let mut bits = _mm256_setzero_si256();
-            for p in pos.iter().rev() {
-                // Exact integers 0..=3 in every lane's low byte (zero above it, and entry 0 is 0).
-                let idx = _mm256_shuffle_epi8(lut, _mm256_cvttps_epi32(p.0));
-                bits = _mm256_or_si256(_mm256_slli_epi32::<2>(bits), idx);
-            }
-            // The words are exact integers below 2^16, so truncation gives them exactly.
-            let words = _mm256_or_si256(
-                _mm256_cvttps_epi32(w0.0),
-                _mm256_slli_epi32::<16>(_mm256_cvttps_epi32(w1.0)),
-            );
-            let (mut w, mut b) = ([0u32; super::LANES], [0u32; super::LANES]);
-            _mm256_storeu_si256(w.as_mut_ptr().cast(), words);
-            _mm256_storeu_si256(b.as_mut_ptr().cast(), bits);
-            let mut out = [[0u8; 8]; super::LANES];
-            for (l, o) in out.iter_mut().enumerate() {
-                *o = (w[l] as u64 | (b[l] as u64) << 32).to_le_bytes();
-            }
-            out
-        }
-    }
-
-    /// `super::gather_full` in AVX2: each image row of the eight blocks (32 texels) is
-    /// transposed in registers, and the classification is two vector reductions.
-    ///
-    /// # Safety
-    /// The CPU must have AVX2, and `src` must hold `3 * pitch + 128` bytes.
-    #[target_feature(enable = "avx,avx2")]
-    pub(super) unsafe fn gather_full(
-        src: &[u8],
-        pitch: usize,
-        cut: Option<u32>,
-        px: &mut [[u32; super::LANES]; 16],
-    ) -> (u8, u8) {
-        // Lanes 0..8 of the unpacked rows hold blocks 0, 2, 4, 6, 1, 3, 5, 7.
-        let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
-        for y in 0..4 {
-            let p = src.as_ptr().add(y * pitch).cast::<__m256i>();
-            let (a, b) = (_mm256_loadu_si256(p), _mm256_loadu_si256(p.add(1)));
-            let (c, d) = (_mm256_loadu_si256(p.add(2)), _mm256_loadu_si256(p.add(3)));
-            let (ab0, ab1) = (_mm256_unpacklo_epi32(a, b), _mm256_unpackhi_epi32(a, b));
-            let (cd0, cd1) = (_mm256_unpacklo_epi32(c, d), _mm256_unpackhi_epi32(c, d));
-            let cols = [
-                _mm256_unpacklo_epi64(ab0, cd0),
-                _mm256_unpackhi_epi64(ab0, cd0),
-                _mm256_unpacklo_epi64(ab1, cd1),
-                _mm256_unpackhi_epi64(ab1, cd1),
-            ];
-            for (x, col) in cols.into_iter().enumerate() {
-                let v = _mm256_permutevar8x32_epi32(col, order);
-                _mm256_storeu_si256(px[y * 4 + x].as_mut_ptr().cast(), v);
-            }
-        }
-        let first = _mm256_loadu_si256(px[0].as_ptr().cast());
-        let rgb = _mm256_set1_epi32(0xFF_FFFF);
-        let (mut diff, mut least) = (_mm256_setzero_si256(), first);
-        for t in 1..16 {
-            let v = _mm256_loadu_si256(px[t].as_ptr().cast());
-            diff = _mm256_or_si256(diff, _mm256_and_si256(_mm256_xor_si256(v, first), rgb));
-            // The smallest texel word has the smallest alpha (its top byte).
-            least = _mm256_min_epu32(least, v);
-        }
-        let lanes = |m: __m256i| _mm256_movemask_ps(_mm256_castsi256_ps(m)) as u8;
-        let uniform = lanes(_mm256_cmpeq_epi32(diff, _mm256_setzero_si256()));
-        let cut_out = match cut {
-            // Alpha and the cutoff are at most 255: a signed compare is exact.
-            Some(c) => lanes(_mm256_cmpgt_epi32(_mm256_set1_epi32(c as i32), _mm256_srli_epi32::<24>(least))),
-            None => 0,
-        };
-        (uniform, cut_out)
-    }
-}
-/// Sixteen `f32` lanes in one AVX-512 register: two groups of [`LANES`] blocks per kernel call
-/// where the CPU has AVX-512F (half the instructions of the AVX2 build for the same work, and
-/// the serial parts of the kernel shared by twice the blocks). The same IEEE operations as
-/// [`F8`], so the same bits.
+mod avx2;
 // Compiled only by compilers with AVX-512 (the build script's `kiln_avx512`), so the newer
 // intrinsics do not raise the MSRV.
 #[cfg(all(target_arch = "x86_64", kiln_avx512))]
-#[allow(clippy::incompatible_msrv)]
-mod avx512 {
-    use super::{Lane, LANES};
-    use std::arch::x86_64::*;
-
-    /// Sixteen lanes in a `__m512`. Only created inside `kernel_group16`'s AVX-512 function,
-    /// which runs only where [`super::wide16_available`] said the CPU has AVX-512F; that is
-    /// what makes the `unsafe` intrinsic calls below sound.
-    #[derive(Clone, Copy)]
-    pub(super) struct W16(__m512);
-
-    macro_rules! w16_binop {
-        ($tr:ident, $f:ident, $op:ident) => {
-            impl std::ops::$tr for W16 {
-                type Output = W16;
-                #[inline(always)]
-                fn $f(self, o: W16) -> W16 {
-                    // SAFETY: see `W16`.
-                    unsafe { W16($op(self.0, o.0)) }
-                }
-            }
-        };
-    }
-    w16_binop!(Add, add, _mm512_add_ps);
-    w16_binop!(Sub, sub, _mm512_sub_ps);
-    w16_binop!(Mul, mul, _mm512_mul_ps);
-    w16_binop!(Div, div, _mm512_div_ps);
-
-    impl Lane for W16 {
-        /// One bit per lane.
-        type Mask = __mmask16;
-        #[inline(always)]
-        fn splat(v: f32) -> Self {
-            // SAFETY: see `W16`.
-            unsafe { W16(_mm512_set1_ps(v)) }
-        }
-        #[inline(always)]
-        fn lt(self, o: Self) -> __mmask16 {
-            // SAFETY: see `W16`. Ordered, quiet: false on NaN, as `<`.
-            unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) }
-        }
-        #[inline(always)]
-        fn and(a: __mmask16, b: __mmask16) -> __mmask16 {
-            a & b
-        }
-        #[inline(always)]
-        fn select(m: __mmask16, a: Self, b: Self) -> Self {
-            // SAFETY: see `W16`. Lanes of `a` where `m` is set.
-            unsafe { W16(_mm512_mask_blend_ps(m, b.0, a.0)) }
-        }
-        #[inline(always)]
-        fn min(self, o: Self) -> Self {
-            // SAFETY: see `W16`. `vminps` gives the second operand unless `self < o`.
-            unsafe { W16(_mm512_min_ps(self.0, o.0)) }
-        }
-        #[inline(always)]
-        fn max(self, o: Self) -> Self {
-            // SAFETY: see `W16`. `vmaxps` gives the second operand unless `self > o`.
-            unsafe { W16(_mm512_max_ps(self.0, o.0)) }
-        }
-        #[inline(always)]
-        fn abs(self) -> Self {
-            // SAFETY: see `W16`.
-            unsafe { W16(_mm512_abs_ps(self.0)) }
-        }
-        #[inline(always)]
-        fn floor_clamped(self) -> Self {
-            // SAFETY: see `W16`. `floor`: the same as `floor_clamped`'s truncation on 0..=256.
-            unsafe { W16(_mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
-        }
-        #[inline(always)]
-        fn mul_add_exact(self, b: Self, c: Self) -> Self {
-            // SAFETY: see `W16`. Exact results: fused = unfused.
-            unsafe { W16(_mm512_fmadd_ps(self.0, b.0, c.0)) }
-        }
-        #[inline(always)]
-        fn all_zero(self) -> bool {
-            // SAFETY: see `W16`. Unordered `!=`: true on NaN, as `!=`.
-            unsafe { _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(self.0, _mm512_setzero_ps()) == 0 }
-        }
-    }
-
-    /// The kernel's texels of two groups: lanes 0..8 from `a`, 8..16 from `b`.
-    #[inline(always)]
-    fn texels(a: &[[u32; LANES]; 16], b: &[[u32; LANES]; 16]) -> [[W16; 3]; 16] {
-        // SAFETY: see `W16`; `a[t]` and `b[t]` are 32 bytes each.
-        unsafe {
-            let m = _mm512_set1_epi32(255);
-            super::sixteen!(|t| {
-                let lo = _mm512_castsi256_si512(_mm256_loadu_si256(a[t].as_ptr().cast()));
-                let v = _mm512_inserti64x4::<1>(lo, _mm256_loadu_si256(b[t].as_ptr().cast()));
-                [
-                    W16(_mm512_cvtepi32_ps(_mm512_and_si512(v, m))),
-                    W16(_mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32::<8>(v), m))),
-                    W16(_mm512_cvtepi32_ps(_mm512_and_si512(_mm512_srli_epi32::<16>(v), m))),
-                ]
-            })
-        }
-    }
-
-    /// The blocks of the kernel's result, as `super::avx::blocks` (a table permute maps
-    /// positions to indices).
-    #[inline(always)]
-    fn blocks((w0, w1, pos): (W16, W16, [W16; 16])) -> [[u8; 8]; 2 * LANES] {
-        // SAFETY: see `W16`; each store is 64 bytes into a `[u32; 16]`.
-        unsafe {
-            let lut = _mm512_setr_epi32(0, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
-            let mut bits = _mm512_setzero_si512();
-            for p in pos.iter().rev() {
-                let idx = _mm512_permutexvar_epi32(_mm512_cvttps_epi32(p.0), lut);
-                bits = _mm512_or_si512(_mm512_slli_epi32::<2>(bits), idx);
-            }
-            let words = _mm512_or_si512(
-                _mm512_cvttps_epi32(w0.0),
-                _mm512_slli_epi32::<16>(_mm512_cvttps_epi32(w1.0)),
-            );
-            let (mut w, mut b) = ([0u32; 2 * LANES], [0u32; 2 * LANES]);
-            _mm512_storeu_si512(w.as_mut_ptr().cast(), words);
-            _mm512_storeu_si512(b.as_mut_ptr().cast(), bits);
-            let mut out = [[0u8; 8]; 2 * LANES];
-            for (l, o) in out.iter_mut().enumerate() {
-                *o = (w[l] as u64 | (b[l] as u64) << 32).to_le_bytes();
-            }
-            out
-        }
-    }
-
-    /// Encodes the blocks of two lane groups (`a`'s lanes first), `refines` as for
-    /// `super::kernel`.
-    ///
-    /// # Safety
-    /// The CPU must have AVX-512F (and AVX2).
-    #[target_feature(enable = "avx,avx2,fma,avx512f")]
-    pub(super) unsafe fn kernel_group16(
-        a: &[[u32; LANES]; 16],
-        b: &[[u32; LANES]; 16],
-        refines: usize,
-    ) -> [[u8; 8]; 2 * LANES] {
-        blocks(super::kernel(&texels(a, b), refines))
-    }
-}
+mod avx512;
 
 /// `[f(0), f(1), f(2)]`, inlined (`array::map` and `from_fn` are not always, and outside
 /// the AVX2 function their code is not AVX2).
@@ -1080,42 +732,34 @@ pub fn encode_block_reference(px: &[[u8; 4]; 16], quality: Quality) -> [u8; 8] {
 }
 
 /// Encodes up to [`LANES`] opaque blocks given as RGBA texels (`px[t][l]`: texel `t` of lane
-/// `l`, little-endian RGBA; only RGB is read) through the lane kernel, portable or AVX2.
-fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, wide: bool) -> [[u8; 8]; LANES] {
-    #[inline(always)]
-    fn body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
-        let mut x = [[F8([0.0; LANES]); 3]; 16];
-        for t in 0..16 {
-            for k in 0..3 {
-                for l in 0..LANES {
-                    x[t][k].0[l] = (px[t][l] >> (8 * k) & 255) as f32;
-                }
-            }
-        }
-        let o = outputs(kernel(&x, refines));
-        let mut out = [[0u8; 8]; LANES];
-        for l in 0..LANES {
-            out[l] = pack([o[0].0[l], o[1].0[l], o[2].0[l], o[3].0[l]]);
-        }
-        out
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,fma")]
-    unsafe fn wide_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
-        avx::blocks(kernel(&avx::texels(px), refines))
-    }
-
-    fn portable_body(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
-        body(px, refines)
-    }
+/// `l`, little-endian RGBA; only RGB is read) through the lane kernel: the x86-64-v3 build
+/// with a token, else the portable one.
+fn kernel_group(px: &[[u32; LANES]; 16], quality: Quality, v3: Option<X86_64V3>) -> [[u8; 8]; LANES] {
     let n = refines(quality);
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`).
-        return unsafe { wide_body(px, n) };
+    if let Some(v3) = v3 {
+        return avx2::kernel_group(v3, px, n);
     }
-    let _ = wide;
-    portable_body(px, n)
+    let _ = v3;
+    portable_group(px, n)
+}
+
+/// [`kernel_group`] on [`F8`] lanes.
+fn portable_group(px: &[[u32; LANES]; 16], refines: usize) -> [[u8; 8]; LANES] {
+    let mut x = [[F8([0.0; LANES]); 3]; 16];
+    for t in 0..16 {
+        for k in 0..3 {
+            for l in 0..LANES {
+                x[t][k].0[l] = (px[t][l] >> (8 * k) & 255) as f32;
+            }
+        }
+    }
+    let o = outputs(kernel(&x, refines));
+    let mut out = [[0u8; 8]; LANES];
+    for l in 0..LANES {
+        out[l] = pack([o[0].0[l], o[1].0[l], o[2].0[l], o[3].0[l]]);
+    }
+    out
 }
 
 /// Per lane of `px`, as bit masks: whether the block's 16 texels have one RGB colour, and
@@ -1135,22 +779,20 @@ fn classify(px: &[[u32; LANES]; 16], cut: Option<u32>) -> (u8, u8) {
 
 /// Reads [`LANES`] whole blocks side by side into `px` (texel `t` of lane `l` at `px[t][l]`)
 /// from `src` (the first block's top-left texel first, rows `pitch` bytes apart) and
-/// [`classify`]s them; AVX2 when `wide`.
+/// [`classify`]s them; in AVX2 with a token.
 fn gather_full(
     src: &[u8],
     pitch: usize,
     cut: Option<u32>,
-    wide: bool,
+    v3: Option<X86_64V3>,
     px: &mut [[u32; LANES]; 16],
 ) -> (u8, u8) {
     assert!(src.len() >= 3 * pitch + LANES * 16, "four rows of {LANES} blocks");
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` is only true when the CPU has AVX2 (see `wide_kernel_available`);
-        // the assert above bounds every read.
-        return unsafe { avx::gather_full(src, pitch, cut, px) };
+    if let Some(v3) = v3 {
+        return avx2::gather_full(v3, src, pitch, cut, px);
     }
-    let _ = wide;
+    let _ = v3;
     for y in 0..4 {
         let row = &src[y * pitch..y * pitch + LANES * 16];
         for l in 0..LANES {
@@ -1166,9 +808,9 @@ fn gather_full(
 /// Encodes the colour blocks of block row `by` of an RGBA8 level (`width × height`, rows
 /// top first; edges replicated past the border as [`crate::bc::encode`] pads them) into `out`:
 /// block `bx`'s 8 bytes at `out[bx * stride + offset..][..8]`. `mode` as for
-/// [`encode_color`]; `quality` must be `Fast` or `Normal` (the lane kernel's), and `wide`
-/// selects the AVX2 build (only when [`wide_kernel_available`]). Blocks that are constant,
-/// or have texels under a BC1 alpha cutoff, are coded by [`encode_color`].
+/// [`encode_color`]; `quality` must be `Fast` or `Normal` (the lane kernel's). Blocks that
+/// are constant, or have texels under a BC1 alpha cutoff, are coded by [`encode_color`].
+/// The widest kernel build this CPU has runs ([`crate::simd::level`]; the same bytes).
 #[allow(clippy::too_many_arguments)]
 pub fn encode_row(
     rgba: &[u8],
@@ -1177,7 +819,25 @@ pub fn encode_row(
     by: usize,
     mode: ColorMode,
     quality: Quality,
-    wide: bool,
+    out: &mut [u8],
+    stride: usize,
+    offset: usize,
+) {
+    let v3 = simd::x86_64_v3();
+    encode_row_on(rgba, width, height, by, mode, quality, v3, out, stride, offset);
+}
+
+/// [`encode_row`] on the x86-64-v3 kernel (and the AVX-512 one where the CPU has it) when `v3`
+/// is given, else on the portable one.
+#[allow(clippy::too_many_arguments)]
+fn encode_row_on(
+    rgba: &[u8],
+    width: usize,
+    height: usize,
+    by: usize,
+    mode: ColorMode,
+    quality: Quality,
+    v3: Option<X86_64V3>,
     out: &mut [u8],
     stride: usize,
     offset: usize,
@@ -1193,7 +853,7 @@ pub fn encode_row(
         let n = LANES.min(bw - bx0);
         let (uniform, cut_out) = if full_rows && (bx0 + LANES) * 4 <= width {
             let o = (by * 4 * width + bx0 * 4) * 4;
-            gather_full(&rgba[o..], width * 4, cut, wide, px)
+            gather_full(&rgba[o..], width * 4, cut, v3, px)
         } else {
             // Lanes past the row's end keep what they had (their output is dropped).
             for y in 0..4 {
@@ -1243,7 +903,7 @@ pub fn encode_row(
         }
     };
     let needs_kernel = |n: usize, kind: &[u8; LANES]| kind[..n].contains(&0);
-    let wide16 = wide && wide16_available();
+    let wide16 = v3.and(simd::avx512());
     // Cache-line aligned: the kernel reads each group with full-width loads, and on the stack
     // their alignment would otherwise vary with the process's stack offset.
     #[repr(align(64))]
@@ -1255,11 +915,11 @@ pub fn encode_row(
     let mut bx0 = 0;
     while bx0 < bw {
         let (na, ka) = load(bx0, pa);
-        if wide16 && bx0 + LANES < bw {
+        if let (Some(t), true) = (wide16, bx0 + LANES < bw) {
             // Two groups per AVX-512 call.
             let (nb, kb) = load(bx0 + LANES, pb);
             if needs_kernel(na, &ka) || needs_kernel(nb, &kb) {
-                *enc = kernel_group16(pa, pb, quality);
+                *enc = kernel_group16(pa, pb, quality, t);
             }
             emit(bx0, na, pa, &ka, &enc[..LANES]);
             emit(bx0 + LANES, nb, pb, &kb, &enc[LANES..]);
@@ -1268,26 +928,28 @@ pub fn encode_row(
         }
         // Flat areas: no kernel call when no lane needs it.
         if needs_kernel(na, &ka) {
-            enc[..LANES].copy_from_slice(&kernel_group(pa, quality, wide));
+            enc[..LANES].copy_from_slice(&kernel_group(pa, quality, v3));
         }
         emit(bx0, na, pa, &ka, &enc[..LANES]);
         bx0 += LANES;
     }
 }
 
-/// [`kernel_group`] for two groups at once (`a`'s lanes first) in the AVX-512 build; only
-/// where [`wide16_available`].
-fn kernel_group16(a: &[[u32; LANES]; 16], b: &[[u32; LANES]; 16], quality: Quality) -> [[u8; 8]; 2 * LANES] {
+/// [`kernel_group`] for two groups at once (`a`'s lanes first) in the AVX-512 build.
+fn kernel_group16(
+    a: &[[u32; LANES]; 16],
+    b: &[[u32; LANES]; 16],
+    quality: Quality,
+    avx512: Avx512,
+) -> [[u8; 8]; 2 * LANES] {
     #[cfg(all(target_arch = "x86_64", kiln_avx512))]
     {
-        assert!(wide16_available(), "the AVX-512 build needs AVX-512F");
-        // SAFETY: checked just above.
-        unsafe { avx512::kernel_group16(a, b, refines(quality)) }
+        avx512::kernel_group16(avx512, a, b, refines(quality))
     }
     #[cfg(not(all(target_arch = "x86_64", kiln_avx512)))]
     {
-        let _ = (a, b, quality);
-        unreachable!("wide16_available is false without AVX-512 support")
+        let _ = (a, b, quality, avx512);
+        unreachable!("no AVX-512 token without AVX-512 support")
     }
 }
 
@@ -1360,9 +1022,9 @@ mod tests {
         for q in [Quality::Fast, Quality::Normal] {
             for group in blocks.chunks_exact(LANES) {
                 let px = lanes_of(group);
-                let mut builds = vec![kernel_group(&px, q, false)];
-                if wide_kernel_available() {
-                    builds.push(kernel_group(&px, q, true));
+                let mut builds = vec![kernel_group(&px, q, None)];
+                if let Some(v3) = simd::x86_64_v3() {
+                    builds.push(kernel_group(&px, q, Some(v3)));
                 }
                 for enc in builds {
                     for l in 0..LANES {
@@ -1370,9 +1032,9 @@ mod tests {
                     }
                 }
             }
-            if wide16_available() {
+            if let Some(t) = simd::avx512() {
                 for pair in blocks.chunks_exact(2 * LANES) {
-                    let enc = kernel_group16(&lanes_of(&pair[..LANES]), &lanes_of(&pair[LANES..]), q);
+                    let enc = kernel_group16(&lanes_of(&pair[..LANES]), &lanes_of(&pair[LANES..]), q, t);
                     for l in 0..2 * LANES {
                         assert_eq!(
                             enc[l],
@@ -1472,10 +1134,10 @@ mod tests {
             ColorMode { four_only: true, alpha_cutoff: None },
         ] {
             for q in [Quality::Fast, Quality::Normal] {
-                for wide in [false, wide_kernel_available()] {
+                for v3 in [None, simd::x86_64_v3()] {
                     for by in 0..h.div_ceil(4) {
                         let mut out = vec![0u8; bw * 16];
-                        encode_row(&rgba, w, h, by, mode, q, wide, &mut out, 16, 8);
+                        encode_row_on(&rgba, w, h, by, mode, q, v3, &mut out, 16, 8);
                         for bx in 0..bw {
                             let px = crate::bc::gather(&rgba, w, h, bx, by);
                             let opaque = mode.alpha_cutoff.is_none()
@@ -1572,7 +1234,7 @@ mod timing {
             eprintln!("{q:?} constant image encode: {ns:.1} ns/block");
         }
         for q in [Quality::Fast, Quality::Normal] {
-            for wide in [false, true] {
+            for wide in [None, simd::x86_64_v3()] {
                 let mut acc = 0u8;
                 let mut ns = f64::INFINITY;
                 for _ in 0..30 {
@@ -1582,15 +1244,19 @@ mod timing {
                     }
                     ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (n * LANES as f64));
                 }
-                eprintln!("{q:?} wide {wide}: {ns:.1} ns/block = {:.0} Mpix/s ({acc})", 16e3 / ns);
+                eprintln!(
+                    "{q:?} wide {}: {ns:.1} ns/block = {:.0} Mpix/s ({acc})",
+                    wide.is_some(),
+                    16e3 / ns
+                );
             }
-            if wide16_available() {
+            if let Some(avx512) = simd::avx512() {
                 let mut acc = 0u8;
                 let mut ns = f64::INFINITY;
                 for _ in 0..30 {
                     let t = std::time::Instant::now();
                     for g in groups.chunks_exact(2) {
-                        acc ^= kernel_group16(&g[0], &g[1], q)[3][5];
+                        acc ^= kernel_group16(&g[0], &g[1], q, avx512)[3][5];
                     }
                     ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (n * LANES as f64));
                 }

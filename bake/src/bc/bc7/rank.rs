@@ -14,8 +14,8 @@
 //! those of the other subsets: every moment is an integer below 2^24, so all of these sums
 //! and differences are exact in `f32`, and the results are those of summing each subset's
 //! texels in order. Every other step is an IEEE element-wise operation (Rust never fuses
-//! `a * b + c`), so the portable build and the AVX2 build (chosen at run time by
-//! [`crate::mip::resample::wide_kernel_available`]) give the same bits.
+//! `a * b + c`), so the portable build and the x86-64-v3 build (chosen at run time,
+//! `simd::compile_twice!`) give the same bits.
 //!
 //! Cost per block: 8 kernel calls per mode family (2 or 3 subsets) instead of 64 scalar
 //! partition evaluations.
@@ -25,7 +25,7 @@ use super::{PARTITIONS2, PARTITIONS3};
 /// Partitions per kernel step.
 const LANES: usize = 8;
 
-/// Eight `f32` lanes, one partition each.
+/// Eight `f32` lanes, one partition each. (Kept apart from BC1's `F8`: see there.)
 #[derive(Clone, Copy)]
 #[repr(align(32))]
 struct R8([f32; LANES]);
@@ -131,8 +131,7 @@ impl R8 {
             let v = self.0[l];
             let v = if v > 0.0 { v } else { 0.0 };
             let v = if v < 16.0 { v } else { 16.0 };
-            // SAFETY: `v` is finite and in 0..=16, so it fits an i32.
-            r[l] = unsafe { v.to_int_unchecked::<i32>() } as f32;
+            r[l] = crate::simd::trunc_clamped::<16>(v);
         }
         R8(r)
     }
@@ -211,26 +210,17 @@ impl Moments {
     }
 }
 
-/// The ranking costs `[4 entries, 8 entries]` of all 64 partitions of the `subsets`-subset
-/// (2 or 3) modes (3 subsets: the 8-entry cost of partitions 16-63, which no mode has, is +∞); `opaque`: every texel has alpha 255 (the alpha row of every covariance is
-/// zero, so the power iteration runs on the 3×3 colour part: the same bits, fewer steps).
-pub(super) fn partition_costs(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] {
-    #[cfg(target_arch = "x86_64")]
-    if crate::mip::resample::wide_kernel_available() {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { costs_avx2(m, subsets, opaque) };
-    }
-    costs_portable(m, subsets, opaque)
+crate::simd::compile_twice! {
+    /// The ranking costs `[4 entries, 8 entries]` of all 64 partitions of the `subsets`-subset
+    /// (2 or 3) modes (3 subsets: the 8-entry cost of partitions 16-63, which no mode has, is
+    /// +∞); `opaque`: every texel has alpha 255 (the alpha row of every covariance is zero, so
+    /// the power iteration runs on the 3×3 colour part: the same bits, fewer steps).
+    pub(super) fn partition_costs(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] = costs_body;
 }
 
 /// [`partition_costs`] without run-time dispatch (the reference the tests compare with).
+#[cfg(test)]
 fn costs_portable(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] {
-    costs_body(m, subsets, opaque)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,avx2")]
-unsafe fn costs_avx2(m: &Moments, subsets: usize, opaque: bool) -> [[f32; 2]; 64] {
     costs_body(m, subsets, opaque)
 }
 
@@ -463,15 +453,13 @@ mod tests {
 
     #[test]
     fn avx2_and_portable_builds_rank_partitions_bit_identically() {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
+        if crate::simd::x86_64_v3().is_some() {
             for b in blocks() {
                 let m = Moments::new(&b);
                 let opaque = b.iter().all(|p| p[3] == 255.0);
                 for subsets in [2, 3] {
                     let p = costs_portable(&m, subsets, opaque);
-                    // SAFETY: AVX2 checked above.
-                    let w = unsafe { costs_avx2(&m, subsets, opaque) };
+                    let w = partition_costs(&m, subsets, opaque);
                     for i in 0..64 {
                         assert_eq!(p[i].map(f32::to_bits), w[i].map(f32::to_bits), "partition {i}");
                     }
