@@ -68,9 +68,9 @@ mod tests {
             let v = Vec3A::new(x, values[(i * 7 + 3) % values.len()], values[(i * 13 + 5) % values.len()]);
             let want = super::super::bins_portable(v);
             assert_eq!(bins(v), want, "{v:?}");
-            for a in 0..3 {
+            for (a, &bin) in want.iter().enumerate() {
                 for k in 0..=BINS {
-                    assert_eq!(below(v, a, k), want[a] < k, "{v:?} axis {a} k {k}");
+                    assert_eq!(below(v, a, k), bin < k, "{v:?} axis {a} k {k}");
                 }
             }
         }
