@@ -5,12 +5,12 @@
 //! measured on its own W × H atlas ("native"), which is how a texture would carry it.
 //!
 //! Asserted: kiln's mean utilization is at least xatlas's and its L2 stretch is at most xatlas's on
-//! every mesh. Skips with a message when `../shared` or the Python venv is absent.
+//! every mesh. Needs `../shared` and the Python venv (see `common::missing`).
 
 #[path = "../atlas/tests/common/mod.rs"]
 mod common;
 
-use common::{metrics_at, python, workspace, write_obj, XATLAS_SCRIPT};
+use common::{fixtures, metrics_at, python, shared_path, write_obj, XATLAS_SCRIPT};
 use kiln_atlas::{generate, AtlasInput, AtlasOptions};
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -32,15 +32,11 @@ fn figures(m: &Value) -> (f64, f64, f64) {
 
 #[test]
 fn kiln_beats_xatlas_on_the_fixture_meshes() {
-    let shared = workspace().join("../shared");
-    if !shared.join("fixtures/meshes").is_dir() {
-        println!("skipped: ../shared/fixtures/meshes is absent");
+    let Some(shared) = shared_path("") else { return };
+    if fixtures().is_none() {
         return;
     }
-    let Some(python) = python() else {
-        println!("skipped: no .venv/bin/python (set KILN_PYTHON)");
-        return;
-    };
+    let Some(python) = python() else { return };
     let tmp = std::env::temp_dir().join(format!("kiln-atlas-xatlas-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     let mut table = String::from(

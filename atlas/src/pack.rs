@@ -826,9 +826,9 @@ pub fn pack_search(
 ) -> Option<(f64, Vec<Placement>)> {
     let r = params.resolution as f64;
     let mut upper = r / total_area.max(1e-300).sqrt();
-    // Zero-area charts (degenerate faces mapped to segments) make the area bound useless (it
-    // was 1e150 for a zero-area soup, and the footprint size overflowed); no chart can be longer
-    // than the atlas side, which bounds the density too.
+    // Zero-area charts (degenerate faces mapped to segments) make the area bound useless (1e150
+    // for a zero-area soup, overflowing the footprint size); no chart can be longer than the atlas
+    // side, which bounds the density too.
     let longest = charts.iter().map(chart_extent).fold(0.0, f64::max);
     if longest > 0.0 && total_area <= 1e-12 * longest * longest {
         upper = upper.min(r / longest);
@@ -864,8 +864,8 @@ pub fn pack_search(
     let mut hi_s = hi.unwrap_or(upper);
     // Trisection: keep the upper inner point if it fits, else the lower one. With more than one
     // thread both are packed side by side (the lower one is wasted when the upper fits, but a round
-    // then costs one packing of wall time instead of two: suzanne 0.071 → 0.052 s on an idle
-    // 2-core machine); on one thread the lower point is packed only when the upper does not fit.
+    // then costs one packing of wall time instead of two); on one thread the lower point is packed
+    // only when the upper does not fit.
     // Either way the same probes decide, so the result does not depend on the thread count.
     let mut grid_b = None;
     while hi_s / lo_s > 1.005 {

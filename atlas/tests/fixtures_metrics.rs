@@ -1,6 +1,6 @@
 //! Every fixture mesh through kiln-atlas, measured by the independent `atlas_metrics.py`:
 //! zero overlaps (across and within charts), no flipped or mirrored triangles, every UV in
-//! [0, 1], padding respected, every face kept. Skips when `../shared` or the Python venv is absent.
+//! [0, 1], padding respected, every face kept. Needs `../shared` and the Python venv (see `common::missing`).
 //! The bunny (69k triangles) runs only in optimised builds (`cargo test --release`) or with
 //! `KILN_ATLAS_BUNNY=1`, to keep the debug suite fast.
 
@@ -9,10 +9,7 @@ mod common;
 use kiln_atlas::{generate, AtlasInput, AtlasOptions};
 
 fn check_mesh(name: &str) {
-    let Some(dir) = common::fixtures() else {
-        println!("skipped: ../shared/fixtures/meshes is absent");
-        return;
-    };
+    let Some(dir) = common::fixtures() else { return };
     let mesh = common::load_obj(&dir.join(format!("{name}.obj")));
     let input = AtlasInput { positions: &mesh.positions, indices: &mesh.indices, normals: None, uvs: None };
     let options = AtlasOptions::default();
@@ -26,10 +23,7 @@ fn check_mesh(name: &str) {
     assert_eq!(atlas.stats.overlapping_pairs, 0, "{name}: own overlap count");
     assert_eq!(atlas.stats.flipped_triangles, 0, "{name}: own flip count");
     assert_eq!(atlas.stats.mirrored_charts, 0, "{name}: own mirror count");
-    let Some(python) = common::python() else {
-        println!("{name}: metrics skipped: no .venv/bin/python (set KILN_PYTHON)");
-        return;
-    };
+    let Some(python) = common::python() else { return };
     let tmp = std::env::temp_dir().join(format!("kiln-atlas-test-{}-{name}.obj", std::process::id()));
     common::write_obj(&tmp, &mesh.positions, &atlas);
     let m = common::metrics(&python, &tmp, options.padding);

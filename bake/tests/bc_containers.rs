@@ -4,25 +4,10 @@
 
 use kiln_bake::io::{dds, ktx2};
 use kiln_bake::texture::{level_dims, Texture, TextureFormat};
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 use std::process::Command;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
-}
-
-/// The checker and a Python that can run it, or `None` (the test then skips with a message).
-fn checker() -> Option<(PathBuf, PathBuf)> {
-    let tool = workspace().join("../shared/tools/bc_psnr.py");
-    let python = std::env::var_os("KILN_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join(".venv/bin/python"));
-    if !tool.exists() || !python.exists() {
-        eprintln!("skipping: needs {} and {}", tool.display(), python.display());
-        return None;
-    }
-    Some((python, tool))
-}
 
 struct Rng(u64);
 impl Rng {
@@ -76,7 +61,7 @@ fn run_checker(python: &Path, tool: &Path, file: &Path, dump: &Path) -> serde_js
 
 #[test]
 fn checker_reads_kiln_containers_and_decodes_like_kiln() {
-    let Some((python, tool)) = checker() else { return };
+    let Some((python, tool)) = support::checker("bc_psnr.py") else { return };
     let dir = std::env::temp_dir().join(format!("kiln-bc-containers-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
@@ -152,12 +137,8 @@ fn checker_reads_kiln_containers_and_decodes_like_kiln() {
 /// the decoders are bit-exact).
 #[test]
 fn checker_agrees_on_psnr_of_kiln_encodes() {
-    let Some((python, tool)) = checker() else { return };
-    let src = workspace().join("../shared/fixtures/images/logo.png");
-    if !src.exists() {
-        eprintln!("skipping: {} is absent", src.display());
-        return;
-    }
+    let Some((python, tool)) = support::checker("bc_psnr.py") else { return };
+    let Some(src) = support::shared_path("fixtures/images/logo.png") else { return };
     let dir = std::env::temp_dir().join(format!("kiln-bc-psnr-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (img, _) = kiln_bake::io::image::read_image(&src, kiln_bake::ColorSpace::Srgb).unwrap();

@@ -47,20 +47,20 @@ fn roundtrip(format: TextureFormat, rgba: &[u8], w: u32, h: u32, q: Quality) -> 
 #[test]
 fn normal_quality_meets_psnr_floors_on_fixtures() {
     let cases: &[(&str, TextureFormat, &[usize], f64)] = &[
-        // BC1/BC3 `normal` is the range fit + refit of color8 (35.14 / 35.31 / 41.45 dB; 35.11 /
-        // 35.29 / 41.42 with the former two refits, floors 35.0 / 35.2 / 41.3).
+        // BC1/BC3 `normal` (the range fit + refit of color8) measures 35.14 / 35.31 / 41.45 dB.
         ("astronaut.png", TextureFormat::Bc1, &[0, 1, 2], 35.05),
         ("coffee.png", TextureFormat::Bc1, &[0, 1, 2], 35.22),
         ("logo.png", TextureFormat::Bc3, &[0, 1, 2], 41.36),
         ("logo.png", TextureFormat::Bc3, &[3], 60.0),
-        // BC4/BC5 normal is the inset min/max (bc4_rows::Fit::Inset, session 6; the least-squares
-        // refit before it measured brick 45.66, gravel 39.32, chelsea 46.08, floors 45.55 / 39.2 /
-        // 45.95): brick 45.56, gravel 39.11, chelsea 45.90.
+        // BC4/BC5 `normal` (the inset min/max, bc4_rows::Fit::Inset) measures brick 45.56, gravel
+        // 39.11, chelsea 45.90 dB.
         ("brick.png", TextureFormat::Bc4, &[0], 45.45),
         ("gravel.png", TextureFormat::Bc4, &[0], 39.0),
         ("chelsea.png", TextureFormat::Bc5, &[0, 1], 45.8),
+        // BC7 `normal` measures horse 59.18 dB; its anti-aliased edge blocks rest on the partition
+        // ranking's palette-snapping term (bc7/rank.rs), which this floor guards.
         ("ihc.png", TextureFormat::Bc7, &[0, 1, 2], 44.6),
-        ("horse.png", TextureFormat::Bc7, &[0, 1, 2], 58.8), // 59.18; 55.10 before the partition ranking fix
+        ("horse.png", TextureFormat::Bc7, &[0, 1, 2], 58.8),
     ];
     for &(name, format, chans, floor) in cases {
         let Some((rgba, w, h)) = load(name) else { return };

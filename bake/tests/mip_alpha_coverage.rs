@@ -1,4 +1,4 @@
-//! Alpha-coverage preservation (issue 6, item 3): for the cut-out foliage fixture at T = 0.5,
+//! Alpha-coverage preservation: for the cut-out foliage fixture at T = 0.5,
 //! every level keeps level 0's alpha-test coverage within 1% (or within the half-texel
 //! resolution of levels too small to express 1%), while a plain chain visibly drifts.
 

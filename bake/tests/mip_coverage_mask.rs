@@ -1,4 +1,4 @@
-//! Atlas-aware mips (issue 6, item 6): with a coverage mask, texels outside every chart are
+//! Atlas-aware mips: with a coverage mask, texels outside every chart are
 //! re-dilated at each level, so the background never bleeds into the charts.
 
 use kiln_bake::image::{ColorSpace, Image};

@@ -1,4 +1,4 @@
-//! Known-answer tests of the mip chain (issue 6, item 7): constant images, linear-light sRGB
+//! Known-answer tests of the mip chain: constant images, linear-light sRGB
 //! averaging, no shift on odd sizes, the size convention, determinism across thread counts.
 
 use kiln_bake::image::{ColorSpace, Image};

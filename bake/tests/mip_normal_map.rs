@@ -1,4 +1,4 @@
-//! Normal maps (issue 6, item 4): vectors are filtered, renormalised and re-encoded, so every
+//! Normal maps: vectors are filtered, renormalised and re-encoded, so every
 //! level decodes to unit vectors; the pre-normalisation length, stored in alpha on request,
 //! drops where directions spread (Toksvig) and stays 1 where they agree.
 

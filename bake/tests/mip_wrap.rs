@@ -1,4 +1,4 @@
-//! Wrap modes (issue 6, item 5): with `--wrap repeat` a tileable texture stays tileable at every
+//! Wrap modes: with `--wrap repeat` a tileable texture stays tileable at every
 //! level. Filtering on the torus commutes with cyclic shifts, so rolling the input by a multiple
 //! of 2^levels must roll every level by the matching amount; and the seam between opposite edges
 //! must be no rougher than the texture's interior.

@@ -1,4 +1,4 @@
-//! The normal baker where baking methods usually fail (issue 4, item 7) and its options, on
+//! The normal baker where baking methods usually fail and its options, on
 //! procedural meshes whose correct answer is known: holes in the high mesh, overlapping shells,
 //! hard edges, mirrored UVs, degenerate tangent frames; plus determinism across thread counts,
 //! y-down, object space, height, cage, match-by-name and back-face handling.

@@ -1,6 +1,6 @@
 //! `kiln atlas` end to end: outputs, report, preview, TEXCOORD_1, repack, and the bad-input
-//! contract (`kiln: <file>: <problem>`, exit 2, no partial output). Fixture-based cases skip with a
-//! message when `../shared` is absent; metric checks skip without the Python venv.
+//! contract (`kiln: <file>: <problem>`, exit 2, no partial output). Fixture-based cases and metric
+//! checks need `../shared` and the Python venv (see `support::missing`).
 
 mod support;
 
@@ -11,20 +11,8 @@ fn kiln() -> Command {
     Command::new(env!("CARGO_BIN_EXE_kiln"))
 }
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("cli/ has a parent").to_path_buf()
-}
-
 fn fixture(name: &str) -> Option<PathBuf> {
     support::shared_path(&format!("fixtures/meshes/{name}"))
-}
-
-fn python() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("KILN_PYTHON") {
-        return Some(PathBuf::from(p));
-    }
-    let p = workspace().join(".venv/bin/python");
-    p.exists().then_some(p)
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -34,9 +22,9 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn metrics(mesh: &Path) -> Option<serde_json::Value> {
-    let python = python()?;
+    let (python, tool) = support::checker("atlas_metrics.py")?;
     let out = Command::new(python)
-        .arg(workspace().join("../shared/tools/atlas_metrics.py"))
+        .arg(tool)
         .arg(mesh)
         .args(["--padding", "4"])
         .output()

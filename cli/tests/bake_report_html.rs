@@ -1,5 +1,6 @@
 //! `report.html` opens in headless Chromium without a console message and every picture in it
-//! decodes. Skips (with a message) when Debian's `chromium` is not installed; `.ci/run` installs it.
+//! decodes. Needs Debian's `chromium` (`.ci/run` installs it); without it the test skips, or fails
+//! under `KILN_REQUIRE_SHARED=1`.
 
 mod support;
 use std::process::Command;
@@ -13,8 +14,7 @@ fn chromium() -> Option<&'static str> {
 
 #[test]
 fn report_html_loads_without_console_errors_and_every_picture_decodes() {
-    let Some(browser) = chromium() else {
-        eprintln!("skipping: chromium is not installed (apt-get install -y chromium)");
+    let Some(browser) = chromium().or_else(|| missing("chromium (apt-get install -y chromium)")) else {
         return;
     };
     let dir = scratch("html");

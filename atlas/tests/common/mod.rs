@@ -1,30 +1,20 @@
-//! Test helpers: fixture loading (tobj), OBJ writing, the Python checkers.
+//! Test helpers: fixture loading (tobj), OBJ writing, the Python checkers and where they are.
 #![allow(dead_code)]
 
 use kiln_atlas::Atlas;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The workspace root: the nearest folder above the including crate that holds `Cargo.lock`
-/// (this module is shared by kiln-atlas's tests and the root crate's `tests/atlas_xatlas.rs`).
-pub fn workspace() -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest.ancestors().find(|p| p.join("Cargo.lock").is_file()).unwrap_or(manifest).to_path_buf()
-}
+// Where ../shared and the Python checkers are, and what a test does without them: kiln-bake's test
+// helper, included rather than copied (it uses only std).
+#[path = "../../../bake/tests/support/mod.rs"]
+mod inputs;
+#[allow(unused_imports)] // not every test binary that includes this module uses each of them
+pub use inputs::{missing, python, shared_dir, shared_path, workspace};
 
-/// `../shared/fixtures/meshes`, if present.
+/// `../shared/fixtures/meshes`, else [`missing`].
 pub fn fixtures() -> Option<PathBuf> {
-    let p = workspace().join("../shared/fixtures/meshes");
-    p.is_dir().then_some(p)
-}
-
-/// The Python interpreter with the checkers' packages (KILN_PYTHON or .venv), if present.
-pub fn python() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("KILN_PYTHON") {
-        return Some(PathBuf::from(p));
-    }
-    let p = workspace().join(".venv/bin/python");
-    p.exists().then_some(p)
+    shared_path("fixtures/meshes")
 }
 
 /// A triangulated OBJ: positions, triangles and (if every corner has one) UVs per position.
@@ -85,7 +75,7 @@ pub fn metrics(python: &Path, mesh: &Path, padding: u32) -> serde_json::Value {
 
 /// Runs atlas_metrics.py on a file at `resolution` (`N` or `WxH`) and returns its JSON report.
 pub fn metrics_at(python: &Path, mesh: &Path, resolution: &str, padding: u32) -> serde_json::Value {
-    let tool = workspace().join("../shared/tools/atlas_metrics.py");
+    let tool = shared_dir().join("tools/atlas_metrics.py");
     let out = std::process::Command::new(python)
         .arg(tool)
         .arg(mesh)

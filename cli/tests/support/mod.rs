@@ -4,12 +4,12 @@
 pub mod example_asset;
 pub mod rss;
 
-// The skip-when-../shared-is-absent lookup is kiln-bake's test helper: both crates sit one folder
-// below the workspace root, so the same relative path holds.
+// Where ../shared, the Python checkers and a browser are, and what a test does without them, is
+// kiln-bake's test helper, included rather than copied.
 #[path = "../../../bake/tests/support/mod.rs"]
 mod bake_support;
-#[allow(unused_imports)] // not every test binary that includes this module looks into ../shared
-pub use bake_support::shared_path;
+#[allow(unused_imports)] // not every test binary that includes this module needs external inputs
+pub use bake_support::{checker, missing, shared_path};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
