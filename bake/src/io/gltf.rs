@@ -13,8 +13,13 @@
 //! the `gltf` crate's document wrapper panics on out-of-range indices when validation is off,
 //! and its validation rejects files that require KHR_mesh_quantization. No allocation is sized by a
 //! count from the file before that count has been checked against the bytes that back it.
+//!
+//! External buffer and image URIs are confined to the glTF file's folder (or a wider
+//! [`ReadPolicy`] root) and buffers are read for their declared `byteLength` only: see
+//! [`super::input`].
 
-use crate::error::{quoted, Error, Result};
+use super::input::{read_referenced_buffer, resolve_reference, ReadPolicy};
+use crate::error::{Error, Result};
 use crate::mesh::{Mesh, NamedRange};
 use base64::Engine;
 use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
@@ -72,12 +77,24 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
 }
 
 /// Parses glTF (JSON or glb) bytes into a mesh. External buffers are resolved relative to
-/// `path`'s folder. Non-fatal problems (skipped primitives) are pushed to `warnings`.
+/// `path`'s folder and must stay inside it ([`ReadPolicy::default`]). Non-fatal problems
+/// (skipped primitives) are pushed to `warnings`.
 pub fn parse_gltf(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Result<Mesh> {
+    parse_gltf_with_policy(path, bytes, &ReadPolicy::default(), warnings)
+}
+
+/// [`parse_gltf`] with the folder external buffers and images must stay inside given by `policy`.
+pub fn parse_gltf_with_policy(
+    path: &Path,
+    bytes: &[u8],
+    policy: &ReadPolicy,
+    warnings: &mut Vec<String>,
+) -> Result<Mesh> {
     let (json_bytes, bin) = if is_glb(bytes) { split_glb(path, bytes)? } else { (bytes, None) };
     let root: json::Root = serde_json::from_slice(json_bytes)
         .map_err(|e| Error::format(path, format!("invalid glTF JSON: {e}")))?;
-    let buffers = load_buffers(path, &root, bin)?;
+    check_image_uris(path, &root, policy)?;
+    let buffers = load_buffers(path, &root, bin, policy)?;
     let mut ctx =
         Reader { path, root: &root, buffers, warnings, mesh: Mesh::default(), flags: Flags::default() };
     let roots: Vec<usize> =
@@ -106,7 +123,30 @@ pub fn parse_gltf(path: &Path, bytes: &[u8], warnings: &mut Vec<String>) -> Resu
     ctx.finish()
 }
 
-fn load_buffers(path: &Path, root: &json::Root, bin: Option<&[u8]>) -> Result<Vec<Vec<u8>>> {
+/// Image URIs are checked by the same rule as buffers, though kiln does not read images yet: an
+/// asset that names a file outside its folder is refused whatever kiln later reads of it. An image
+/// file that does not exist is left alone (meshes are often baked without their textures).
+fn check_image_uris(path: &Path, root: &json::Root, policy: &ReadPolicy) -> Result<()> {
+    for (i, image) in root.images.iter().enumerate() {
+        match &image.uri {
+            Some(uri) if !uri.starts_with("data:") => match resolve_reference(path, uri, policy) {
+                Err(refused) if !refused.missing => {
+                    return Err(Error::format(path, format!("image {i}: {}", refused.message)))
+                }
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn load_buffers(
+    path: &Path,
+    root: &json::Root,
+    bin: Option<&[u8]>,
+    policy: &ReadPolicy,
+) -> Result<Vec<Vec<u8>>> {
     let mut out = Vec::with_capacity(root.buffers.len().min(1024));
     for (i, b) in root.buffers.iter().enumerate() {
         let declared = b.byte_length.0 as usize;
@@ -134,25 +174,9 @@ fn load_buffers(path: &Path, root: &json::Root, bin: Option<&[u8]>) -> Result<Ve
                     .decode(&uri[comma + 1..])
                     .map_err(|e| Error::format(path, format!("buffer {i}: invalid base64 data URI: {e}")))?
             }
-            Some(uri) => {
-                let rel = percent_decode(uri);
-                if rel.contains("://") {
-                    return Err(Error::format(
-                        path,
-                        format!("buffer {i}: remote URI {} is not supported", quoted(uri)),
-                    ));
-                }
-                let full = path.parent().unwrap_or(Path::new(".")).join(&rel);
-                std::fs::read(&full).map_err(|e| {
-                    Error::format(
-                        path,
-                        format!(
-                            "buffer {i}: cannot read external buffer {}: {e}",
-                            quoted(&full.to_string_lossy())
-                        ),
-                    )
-                })?
-            }
+            Some(uri) => read_referenced_buffer(path, uri, b.byte_length.0, policy).map_err(|refused| {
+                Error::format(path, format!("buffer {i}: external buffer {}", refused.message))
+            })?,
         };
         if data.len() < declared {
             return Err(Error::format(
@@ -166,25 +190,6 @@ fn load_buffers(path: &Path, root: &json::Root, bin: Option<&[u8]>) -> Result<Ve
         out.push(data);
     }
     Ok(out)
-}
-
-fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let hex = |c: u8| (c as char).to_digit(16).map(|d| d as u8);
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
-                out.push(h * 16 + l);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// Which optional attributes every primitive seen so far carried.

@@ -1,7 +1,8 @@
 //! Mesh files by extension: OBJ and glTF/glb in, OBJ and glb out; validation of what was read.
 
 pub use super::gltf::MeshExtras;
-use super::gltf::{encode_glb, is_glb, parse_gltf};
+use super::gltf::{encode_glb, is_glb, parse_gltf_with_policy};
+use super::input::ReadPolicy;
 use super::obj::{parse_obj, write_obj};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
@@ -27,15 +28,26 @@ pub fn read_mesh(path: &Path) -> Result<Mesh> {
     Ok(loaded.mesh)
 }
 
-/// Reads a mesh file like [`read_mesh`], returning the warnings instead of printing them.
+/// Reads a mesh file like [`read_mesh`], returning the warnings instead of printing them. Files
+/// the mesh refers to must be inside its folder ([`ReadPolicy::default`]).
 pub fn load_mesh(path: &Path) -> Result<LoadedMesh> {
+    load_mesh_with_policy(path, &ReadPolicy::default())
+}
+
+/// [`load_mesh`] with the folder the mesh's references must stay inside given by `policy`.
+pub fn load_mesh_with_policy(path: &Path, policy: &ReadPolicy) -> Result<LoadedMesh> {
     let bytes = super::read_file(path)?;
-    load_mesh_bytes(path, &bytes)
+    load_mesh_bytes_with_policy(path, &bytes, policy)
 }
 
 /// [`load_mesh`] from bytes in memory; `path` names the file in messages, picks the format by
 /// extension and is the base for a `.gltf`'s external buffers.
 pub fn load_mesh_bytes(path: &Path, bytes: &[u8]) -> Result<LoadedMesh> {
+    load_mesh_bytes_with_policy(path, bytes, &ReadPolicy::default())
+}
+
+/// [`load_mesh_bytes`] with the folder the mesh's references must stay inside given by `policy`.
+pub fn load_mesh_bytes_with_policy(path: &Path, bytes: &[u8], policy: &ReadPolicy) -> Result<LoadedMesh> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let mut warnings = Vec::new();
     if ext == "glb" && !is_glb(bytes) {
@@ -48,7 +60,7 @@ pub fn load_mesh_bytes(path: &Path, bytes: &[u8]) -> Result<LoadedMesh> {
         return Err(Error::format(path, format!("invalid glb: {problem}")));
     }
     let mut mesh = if is_glb(bytes) || ext == "gltf" || ext == "glb" {
-        parse_gltf(path, bytes, &mut warnings)?
+        parse_gltf_with_policy(path, bytes, policy, &mut warnings)?
     } else if ext == "obj" {
         parse_obj(path, bytes)?
     } else {

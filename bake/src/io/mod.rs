@@ -1,9 +1,10 @@
-//! File formats: meshes (OBJ, glTF/glb), images (PNG, JPEG, EXR), textures (DDS, KTX2), and atomic
-//! output writing.
+//! File formats: meshes (OBJ, glTF/glb), images (PNG, JPEG, EXR), textures (DDS, KTX2), checked
+//! input reading, and atomic output writing.
 
 pub mod dds;
 pub mod gltf;
 pub mod image;
+pub mod input;
 pub mod ktx2;
 pub mod mesh;
 pub mod obj;
@@ -48,7 +49,8 @@ pub fn write_atomic_with(
     Ok(())
 }
 
-/// Reads a whole file, with the error naming it.
+/// Reads a whole file, with the error naming it; a device, FIFO, socket or directory is refused
+/// without reading ([`input::read_input`]).
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| Error::io(path, e))
+    input::read_input(path)
 }
