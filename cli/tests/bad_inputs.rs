@@ -118,6 +118,15 @@ fn texture_commands() -> Vec<Vec<&'static str>> {
     vec![vec!["decode", "{in}", "-o", "{out}/decoded.png"]]
 }
 
+/// The subcommands that read a PNG, JPEG or EXR image.
+fn image_commands() -> Vec<Vec<&'static str>> {
+    vec![
+        vec!["info", "{in}", "--report", "{out}/report.json"],
+        vec!["mips", "{in}", "-o", "{out}/mips.ktx2", "--report", "{out}/r.json"],
+        vec!["compress", "{in}", "-o", "{out}/c.dds", "--format", "bc1", "--report", "{out}/r.json"],
+    ]
+}
+
 fn expand(template: &[&str], input: &Path, out_dir: &Path) -> Vec<std::ffi::OsString> {
     template
         .iter()
@@ -162,8 +171,9 @@ fn every_bad_fixture_exits_2_with_one_line_and_no_output() {
     let dir = fixtures();
     let mesh = bad_fixtures::mesh_cases().into_iter().map(|c| (c, mesh_commands()));
     let texture = bad_fixtures::texture_cases().into_iter().map(|c| (c, texture_commands()));
+    let image = bad_fixtures::image_cases().into_iter().map(|c| (c, image_commands()));
     let mut worst = (0u64, "", "");
-    for (k, (case, commands)) in mesh.chain(texture).enumerate() {
+    for (k, (case, commands)) in mesh.chain(texture).chain(image).enumerate() {
         let input = dir.join(case.name);
         for (c, template) in commands.iter().enumerate() {
             let out_dir = tmp_dir(&format!("case{k}-cmd{c}"));
@@ -184,7 +194,7 @@ fn every_bad_fixture_exits_2_with_one_line_and_no_output() {
                 bound >> 10
             );
             worst = worst.max((peak, case.name, template[0]));
-            if ["billion_triangles.glb", "huge.dds", "huge.ktx2"].contains(&case.name) {
+            if case.name.starts_with("huge.") || case.name == "billion_triangles.glb" {
                 println!("{} ({size} B) via {}: peak RSS {} KiB", case.name, template[0], peak >> 10);
             }
             assert_refused(
@@ -239,4 +249,149 @@ fn unwritable_output_folder_is_refused_naming_the_output() {
     }
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 2, "temporary files left behind: {left:?}");
+}
+
+/// Runs kiln with `args` under the address-space limit, killing it (and failing) if it has not
+/// finished within a minute: a FIFO or device that makes kiln block or read without end shows
+/// up as this failure instead of a hung test.
+fn kiln_with_deadline(args: &[&std::ffi::OsStr], what: &str) -> Output {
+    use std::io::Read;
+    let mut child = limited(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: kiln still running after 60 s (blocked on or reading a special file)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let (mut stdout, mut stderr) = (Vec::new(), Vec::new());
+    child.stdout.take().unwrap().read_to_end(&mut stdout).unwrap();
+    child.stderr.take().unwrap().read_to_end(&mut stderr).unwrap();
+    Output { status, stdout, stderr }
+}
+
+/// Makes a FIFO at `path` (mkfifo(3)).
+fn mkfifo(path: &Path) {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(path.as_os_str().as_bytes()).unwrap();
+    // SAFETY: `c` is a NUL-terminated path that outlives the call.
+    let rc = unsafe { libc::mkfifo(c.as_ptr(), 0o644) };
+    assert_eq!(rc, 0, "mkfifo {}: {}", path.display(), std::io::Error::last_os_error());
+}
+
+/// Runs every mesh command on `input` and asserts the refusal contract for each.
+fn assert_every_mesh_command_refuses(input: &Path, problem: &str, what: &str, tag: &str) {
+    for (c, template) in mesh_commands().iter().enumerate() {
+        let out_dir = tmp_dir(&format!("{tag}-cmd{c}"));
+        let args = expand(template, input, &out_dir);
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+        let what = format!("{what} via {}", template[0]);
+        let out = kiln_with_deadline(&args, &what);
+        assert_refused(&out, input, problem, &out_dir, &what);
+        std::fs::remove_dir_all(&out_dir).unwrap();
+        let _ = std::fs::remove_file(out_dir.with_extension("bake.toml"));
+    }
+}
+
+/// The one-triangle .gltf naming its buffer `uri`, written as `dir/name`.
+fn write_gltf(dir: &Path, name: &str, uri: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_vec(&bad_fixtures::triangle_json(3, 0, Some(uri))).unwrap())
+        .unwrap();
+    path
+}
+
+/// Issue 17: a glTF buffer may name any file, and kiln read it into the mesh (or read
+/// /dev/zero until memory ran out). The cases that need a file system arrangement (the committed
+/// ones are in `fixtures/bad/`): symlinks out of the folder, a FIFO, a directory, buffers shorter
+/// or longer than declared. Each exits 2 naming the URI, writes nothing, and does not block.
+#[test]
+fn references_to_files_outside_the_folder_or_not_regular_are_refused() {
+    let dir = tmp_dir("references");
+    let asset = dir.join("asset");
+    std::fs::create_dir_all(asset.join("folder.bin")).unwrap();
+    let bin = bad_fixtures::triangle_bin([0.0; 3]);
+    std::fs::write(dir.join("secret.bin"), &bin).unwrap();
+    std::os::unix::fs::symlink(dir.join("secret.bin"), asset.join("out.bin")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", asset.join("zero.bin")).unwrap();
+    mkfifo(&asset.join("pipe.bin"));
+    std::fs::write(asset.join("short.bin"), &bin[..40]).unwrap();
+    let mut long = bin.clone();
+    long.extend([0u8; 4]);
+    std::fs::write(asset.join("long.bin"), &long).unwrap();
+    let cases = [
+        (
+            "symlink_out.gltf",
+            "out.bin",
+            "'out.bin' resolves outside the folder",
+            "a symlink to a file outside",
+        ),
+        ("symlink_zero.gltf", "zero.bin", "'zero.bin' resolves outside the folder", "a symlink to /dev/zero"),
+        ("fifo.gltf", "pipe.bin", "'pipe.bin' names a FIFO", "a FIFO"),
+        ("dir.gltf", "folder.bin", "'folder.bin' names a directory", "a directory"),
+        ("short.gltf", "short.bin", "is 40 bytes, shorter than its declared byteLength 48", "a short buffer"),
+        ("long.gltf", "long.bin", "is 52 bytes, longer than its declared byteLength 48", "a long buffer"),
+    ];
+    for (k, (name, uri, problem, what)) in cases.into_iter().enumerate() {
+        let gltf = write_gltf(&asset, name, uri);
+        assert_every_mesh_command_refuses(&gltf, problem, what, &format!("ref{k}"));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The files kiln is given are refused unless regular: `kiln info /dev/zero` read without end
+/// before issue 17, and opening a FIFO blocks until a writer comes.
+#[test]
+fn inputs_that_are_not_regular_files_are_refused_without_reading() {
+    let dir = tmp_dir("special-inputs");
+    let fifo = dir.join("pipe.glb");
+    mkfifo(&fifo);
+    let folder = dir.join("folder.obj");
+    std::fs::create_dir_all(&folder).unwrap();
+    let zero = Path::new("/dev/zero");
+    for (input, problem) in [
+        (zero, "is a character device, not a regular file"),
+        (fifo.as_path(), "is a FIFO, not a regular file"),
+        (folder.as_path(), "is a directory, not a regular file"),
+    ] {
+        assert_every_mesh_command_refuses(input, problem, &input.display().to_string(), "special");
+        for template in image_commands().iter().chain(&texture_commands()) {
+            let out_dir = tmp_dir("special-image");
+            let args = expand(template, input, &out_dir);
+            let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+            let what = format!("{} via {}", input.display(), template[0]);
+            let out = kiln_with_deadline(&args, &what);
+            assert_refused(&out, input, problem, &out_dir, &what);
+            std::fs::remove_dir_all(&out_dir).unwrap();
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// What the rule allows: a .gltf whose buffer is in a subfolder, with a percent-encoded space in
+/// its name, and an image beside it that is not there (kiln does not read images).
+#[test]
+fn buffer_in_a_subfolder_with_an_encoded_space_loads() {
+    let dir = tmp_dir("subfolder-buffer");
+    std::fs::create_dir_all(dir.join("data files")).unwrap();
+    std::fs::write(dir.join("data files/tri 1.bin"), bad_fixtures::triangle_bin([0.0; 3])).unwrap();
+    let mut doc = bad_fixtures::triangle_json(3, 0, Some("data%20files/tri%201.bin"));
+    doc["images"] = serde_json::json!([{"uri": "textures/albedo.png"}]);
+    let gltf = dir.join("tri.gltf");
+    std::fs::write(&gltf, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let out = kiln_limited(&["info".as_ref(), gltf.as_os_str(), "--json".as_ref()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let info: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(info["triangles"], 1, "{info}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

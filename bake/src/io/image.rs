@@ -130,11 +130,14 @@ pub fn read_image_info(path: &Path) -> Result<ImageFileInfo> {
     read_pixels(path, ColorSpace::Linear).map(|(_, info)| info)
 }
 
-fn check_size(path: &Path, width: u32, height: u32) -> Result<()> {
+/// Refuses a header's size before anything is allocated for it: zero, or more than
+/// [`MAX_TEXELS`] (the limit DDS and KTX2 headers are held to), so a few-byte file claiming
+/// 10^5 x 10^5 texels costs nothing.
+fn check_size(path: &Path, width: u64, height: u64) -> Result<()> {
     if width == 0 || height == 0 {
         return Err(Error::format(path, format!("image has zero size ({width}x{height})")));
     }
-    if width as u64 * height as u64 > MAX_TEXELS {
+    if width.saturating_mul(height) > MAX_TEXELS {
         return Err(Error::format(
             path,
             format!("image is {width}x{height}, more than the {MAX_TEXELS} texels kiln accepts"),
@@ -151,7 +154,7 @@ fn read_png(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Pixels, Ima
     );
     decoder.set_transformations(png::Transformations::EXPAND);
     let header = decoder.read_header_info().map_err(bad)?;
-    check_size(path, header.width, header.height)?;
+    check_size(path, header.width.into(), header.height.into())?;
     let mut reader = decoder.read_info().map_err(bad)?;
     let info = reader.info();
     let declared_space = if info.srgb.is_some() {
@@ -206,7 +209,7 @@ fn read_jpeg(path: &Path, bytes: &[u8], space: ColorSpace) -> Result<(Pixels, Im
     let decoder = image::codecs::jpeg::JpegDecoder::new(std::io::Cursor::new(bytes))
         .map_err(|e| Error::format(path, format!("invalid JPEG: {e}")))?;
     let (width, height) = decoder.dimensions();
-    check_size(path, width, height)?;
+    check_size(path, width.into(), height.into())?;
     let dynamic = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| Error::format(path, format!("invalid JPEG: {e}")))?;
     let (channels, data): (u32, Vec<u8>) = match dynamic {
@@ -229,9 +232,13 @@ fn read_exr(path: &Path, bytes: &[u8]) -> Result<(Image, ImageFileInfo)> {
     use exr::prelude::{read, AnyChannel, FlatSamples, ReadChannels, ReadLayers};
     let bad = |e: exr::error::Error| Error::format(path, format!("invalid or unsupported EXR: {e}"));
     let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).map_err(bad)?;
-    let header = meta.headers.first().ok_or_else(|| Error::format(path, "EXR has no layers"))?;
-    let size = header.layer_size;
-    check_size(path, size.0 as u32, size.1 as u32)?;
+    if meta.headers.is_empty() {
+        return Err(Error::format(path, "EXR has no layers"));
+    }
+    // Every part, not only the first: the reader below takes the first valid one.
+    for header in meta.headers.iter() {
+        check_size(path, header.layer_size.0 as u64, header.layer_size.1 as u64)?;
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

@@ -18,6 +18,8 @@ pub struct BadCase {
     pub bytes: Vec<u8>,
 }
 
+use base64::Engine;
+
 /// Little-endian f32s.
 fn f32s(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
@@ -110,7 +112,7 @@ pub fn mesh_cases() -> Vec<BadCase> {
     });
     let bad_base64 = triangle_json(3, 0, Some("data:application/octet-stream;base64,@@@@"));
     let c = |name, what, problem, bytes| BadCase { name, what, problem, bytes };
-    vec![
+    let mut cases = vec![
         c("empty.glb", "empty file", "truncated", Vec::new()),
         c(
             "truncated.glb",
@@ -195,7 +197,7 @@ pub fn mesh_cases() -> Vec<BadCase> {
         c(
             "missing_buffer.gltf",
             ".gltf naming an external buffer that does not exist",
-            "cannot read external buffer",
+            "does not exist",
             serde_json::to_vec(&triangle_json(3, 0, Some("missing.bin"))).unwrap(),
         ),
         c(
@@ -212,6 +214,67 @@ pub fn mesh_cases() -> Vec<BadCase> {
         ),
         c("binary_garbage.obj", "binary bytes in an .obj", "not an OBJ", vec![0, 1, 2, 255, 254, 10, 7, 7]),
         c("not_a_mesh.txt", "a text file with an unknown extension", "not a mesh", b"hello\n".to_vec()),
+    ];
+    cases.extend(reference_cases());
+    cases
+}
+
+/// The one-triangle .gltf with its buffer at `uri` (48 bytes declared).
+fn gltf_with_buffer_uri(uri: &str) -> Vec<u8> {
+    serde_json::to_vec(&triangle_json(3, 0, Some(uri))).unwrap()
+}
+
+/// .gltf files whose references leave their folder (`fixtures/bad/`) or are not files: each is
+/// refused before anything is read from the target.
+pub fn reference_cases() -> Vec<BadCase> {
+    let escape = "../../../../../../../../../../etc/passwd";
+    let data = base64::engine::general_purpose::STANDARD.encode(triangle_bin([0.0; 3]));
+    let mut image_escape = triangle_json(3, 0, Some(&format!("data:application/octet-stream;base64,{data}")));
+    image_escape["images"] = serde_json::json!([{"uri": escape}]);
+    let c = |name, what, problem, bytes| BadCase { name, what, problem, bytes };
+    vec![
+        c(
+            "buffer_escape.gltf",
+            "buffer uri `../../…/etc/passwd` climbing out of the folder",
+            "resolves outside the folder",
+            gltf_with_buffer_uri(escape),
+        ),
+        c(
+            "buffer_percent_escape.gltf",
+            "buffer uri `%2e%2e/…/etc/passwd`: the same escape percent-encoded",
+            "resolves outside the folder",
+            gltf_with_buffer_uri(&escape.replace("..", "%2e%2e")),
+        ),
+        c(
+            "buffer_absolute.gltf",
+            "buffer uri `/etc/passwd`",
+            "is an absolute path",
+            gltf_with_buffer_uri("/etc/passwd"),
+        ),
+        c(
+            "buffer_dev_zero.gltf",
+            "buffer uri `/dev/zero` (an endless device)",
+            "is an absolute path",
+            gltf_with_buffer_uri("/dev/zero"),
+        ),
+        c(
+            "buffer_file_uri.gltf",
+            "buffer uri `file:///etc/passwd`",
+            "scheme 'file:'",
+            gltf_with_buffer_uri("file:///etc/passwd"),
+        ),
+        c(
+            "buffer_http_uri.gltf",
+            "buffer uri `http://example.com/tri.bin`",
+            "scheme 'http:'",
+            gltf_with_buffer_uri("http://example.com/tri.bin"),
+        ),
+        c(
+            "image_escape.gltf",
+            "image uri `../../…/etc/passwd` (images are checked though not read)",
+            "image 0: uri",
+            serde_json::to_vec(&image_escape).unwrap(),
+        ),
     ]
 }
 
@@ -303,9 +366,132 @@ pub fn texture_cases() -> Vec<BadCase> {
     ]
 }
 
+/// CRC-32 (ISO-HDLC, the one PNG chunks carry), bitwise: the fixtures are a few bytes.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// A PNG chunk: length, type, data, CRC over type and data.
+fn png_chunk(kind: &[u8; 4], data: &[u8]) -> Vec<u8> {
+    let mut out = (data.len() as u32).to_be_bytes().to_vec();
+    let mut body = kind.to_vec();
+    body.extend(data);
+    out.extend(&body);
+    out.extend(crc32(&body).to_be_bytes());
+    out
+}
+
+/// A PNG whose IHDR (valid CRC) claims `width x height` RGBA8 texels, with one tiny IDAT (a
+/// zlib stream of one filter byte) and IEND.
+pub fn png_claiming(width: u32, height: u32) -> Vec<u8> {
+    let mut ihdr = width.to_be_bytes().to_vec();
+    ihdr.extend(height.to_be_bytes());
+    ihdr.extend([8, 6, 0, 0, 0]); // 8 bits, RGBA, deflate, adaptive filter, no interlace
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    out.extend(png_chunk(b"IHDR", &ihdr));
+    // zlib header, one stored block holding the byte 0, Adler-32 of [0].
+    out.extend(png_chunk(b"IDAT", &[0x78, 0x01, 0x01, 0x01, 0x00, 0xFE, 0xFF, 0x00, 0x00, 0x01, 0x00, 0x01]));
+    out.extend(png_chunk(b"IEND", &[]));
+    out
+}
+
+/// A baseline grey JPEG whose SOF0 claims `width x height` (JPEG's 16-bit maximum is 65535),
+/// with the tables and scan header a decoder needs to get that far, and an empty scan.
+pub fn jpeg_claiming(width: u16, height: u16) -> Vec<u8> {
+    let mut out = vec![0xFF, 0xD8];
+    // DQT: table 0, all ones.
+    out.extend([0xFF, 0xDB, 0x00, 0x43, 0x00]);
+    out.extend([1u8; 64]);
+    // SOF0: precision 8, height, width, one component (id 1, 1x1 sampling, table 0).
+    out.extend([0xFF, 0xC0, 0x00, 0x0B, 0x08]);
+    out.extend(height.to_be_bytes());
+    out.extend(width.to_be_bytes());
+    out.extend([0x01, 0x01, 0x11, 0x00]);
+    // DHT: DC table 0 and AC table 0, each one code of length 1 for the symbol 0.
+    for class in [0x00u8, 0x10] {
+        out.extend([0xFF, 0xC4, 0x00, 0x14, class]);
+        let mut counts = [0u8; 16];
+        counts[0] = 1;
+        out.extend(counts);
+        out.push(0x00);
+    }
+    // SOS: one component, tables 0/0, full spectral range; then a little scan data and EOI.
+    out.extend([0xFF, 0xDA, 0x00, 0x08, 0x01, 0x01, 0x00, 0x00, 0x3F, 0x00]);
+    out.extend([0x00; 4]);
+    out.extend([0xFF, 0xD9]);
+    out
+}
+
+/// An OpenEXR (single-part scan lines, no compression, one HALF channel `Y`) whose data window
+/// claims `width x height`, with the required attributes and no offset table or pixels.
+pub fn exr_claiming(width: i32, height: i32) -> Vec<u8> {
+    fn attribute(out: &mut Vec<u8>, name: &str, kind: &str, value: &[u8]) {
+        out.extend(name.as_bytes());
+        out.push(0);
+        out.extend(kind.as_bytes());
+        out.push(0);
+        out.extend((value.len() as i32).to_le_bytes());
+        out.extend(value);
+    }
+    let box2i =
+        |x1: i32, y1: i32| -> Vec<u8> { [0, 0, x1, y1].iter().flat_map(|v: &i32| v.to_le_bytes()).collect() };
+    let mut out = vec![0x76, 0x2f, 0x31, 0x01, 0x02, 0x00, 0x00, 0x00];
+    // chlist: "Y", HALF (1), pLinear 0, 3 reserved, x/y sampling 1; then the terminating 0.
+    let mut channels = b"Y\0".to_vec();
+    channels.extend(1i32.to_le_bytes());
+    channels.extend([0u8; 4]);
+    channels.extend(1i32.to_le_bytes());
+    channels.extend(1i32.to_le_bytes());
+    channels.push(0);
+    attribute(&mut out, "channels", "chlist", &channels);
+    attribute(&mut out, "compression", "compression", &[0]);
+    attribute(&mut out, "dataWindow", "box2i", &box2i(width - 1, height - 1));
+    attribute(&mut out, "displayWindow", "box2i", &box2i(width - 1, height - 1));
+    attribute(&mut out, "lineOrder", "lineOrder", &[0]);
+    attribute(&mut out, "pixelAspectRatio", "float", &1f32.to_le_bytes());
+    attribute(&mut out, "screenWindowCenter", "v2f", &[0u8; 8]);
+    attribute(&mut out, "screenWindowWidth", "float", &1f32.to_le_bytes());
+    out.push(0);
+    out
+}
+
+/// Decompression bombs: PNG, JPEG and EXR headers claiming far more texels than kiln reads
+/// (`kiln_bake::io::image::MAX_TEXELS`), read by `kiln info`, `mips` and `compress`.
+pub fn image_cases() -> Vec<BadCase> {
+    let c = |name, what, problem, bytes| BadCase { name, what, problem, bytes };
+    vec![
+        c(
+            "huge.png",
+            "PNG whose IHDR (valid CRC) claims 10^5 x 10^5 RGBA texels, 12-byte IDAT",
+            "more than the 268435456 texels",
+            png_claiming(100_000, 100_000),
+        ),
+        c(
+            "huge.jpg",
+            "baseline JPEG whose SOF0 claims 65535 x 65535 texels (JPEG's largest)",
+            "more than the 268435456 texels",
+            jpeg_claiming(65_535, 65_535),
+        ),
+        c(
+            "huge.exr",
+            "EXR whose data window claims 10^5 x 10^5 texels, no pixels",
+            "more than the 268435456 texels",
+            exr_claiming(100_000, 100_000),
+        ),
+    ]
+}
+
 /// Every case, in the order the README lists them.
 pub fn cases() -> Vec<BadCase> {
     let mut all = mesh_cases();
     all.extend(texture_cases());
+    all.extend(image_cases());
     all
 }
