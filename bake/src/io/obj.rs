@@ -5,7 +5,8 @@
 //! normal, so concave polygons get a valid triangulation (a fan would fold over); a polygon that
 //! ear clipping cannot finish (self-intersecting or degenerate) falls back to a fan. `v`, `vt`,
 //! `vn` and negative (relative) indices are supported; `vt`'s v is flipped to the glTF
-//! convention (v down) on read and back on write. Materials are ignored.
+//! convention (v down) on read and back on write. Materials are ignored: `mtllib` is never
+//! followed (the loader given to tobj refuses every file), so an OBJ cannot make kiln open a file.
 
 use crate::error::{Error, Result};
 use crate::mesh::{Mesh, NamedRange};
@@ -257,4 +258,18 @@ pub fn write_obj(w: &mut dyn Write, mesh: &Mesh, uvs: Option<&[Vec2]>) -> std::i
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `mtllib` naming a file outside the folder, or an endless device, is not opened: the OBJ
+    /// loads without its materials.
+    #[test]
+    fn mtllib_is_never_followed() {
+        let text = b"mtllib ../../../../etc/passwd\nmtllib /dev/zero\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let mesh = parse_obj(Path::new("/nowhere/m.obj"), text).unwrap();
+        assert_eq!(mesh.indices.len(), 1);
+    }
 }
