@@ -160,16 +160,26 @@ pub struct AoVertices {
     pub timings: AoTimings,
 }
 
-/// Bytes an AO map bake of `width × height` over `triangles` triangles (mesh and occluders)
-/// needs at its peak: the BVH and its triangles, the float map, the masks, the dilation seeds
-/// and the encoded output.
-pub fn estimate_memory(triangles: u64, width: u32, height: u32) -> u64 {
+/// Bytes an AO map bake of `mesh` at `width × height`, with `occluders`, holds at its peak
+/// beyond the meshes themselves: the ray scene over every triangle, per texel the (index, value)
+/// tile results (8 B), the f32 map (4), the baked and covered masks (2) and the dilation seeds
+/// with their copy (8), and the rasterizer ([`crate::raster::peak_bytes`]).
+pub fn peak_bytes(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32) -> u64 {
     let texels = width as u64 * height as u64;
-    // The ray scene peaks at about 270 B per triangle (leaf packets, 8-wide nodes, the binned-SAH
-    // build's references and boxes; `ray_bench` on a 131k-triangle mesh).
-    let bvh = triangles * 280;
-    // f32 map, baked mask, dilation seeds ×2 and covered mask, encoded 16-bit output (×2 slack).
-    bvh + texels * (4 + 1 + 8 + 1 + 4)
+    scene_triangles(mesh, occluders) * crate::ray::PEAK_BYTES_PER_TRIANGLE
+        + texels * (8 + 4 + 2 + 8)
+        + crate::raster::peak_bytes(mesh.indices.len() as u64, width, height, 1)
+}
+
+/// Bytes a per-vertex AO bake ([`bake_ao_vertices`]) holds at its peak beyond the meshes: the
+/// ray scene, and per vertex the smooth normal (12 B), the AO value (4) and its colour (16).
+pub fn peak_bytes_per_vertex(mesh: &Mesh, occluders: &[Mesh]) -> u64 {
+    scene_triangles(mesh, occluders) * crate::ray::PEAK_BYTES_PER_TRIANGLE
+        + mesh.positions.len() as u64 * (12 + 4 + 16)
+}
+
+fn scene_triangles(mesh: &Mesh, occluders: &[Mesh]) -> u64 {
+    mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>()
 }
 
 /// Bakes the AO map of `mesh` (which needs UVs) at `width × height`, with `occluders` casting

@@ -11,6 +11,7 @@ pub mod error;
 pub mod image;
 pub mod io;
 pub mod mesh;
+pub mod metrics;
 pub mod mip;
 pub mod normal;
 pub mod normal_verify;

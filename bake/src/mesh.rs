@@ -72,6 +72,17 @@ impl Aabb {
 }
 
 impl Mesh {
+    /// Bytes the mesh's vectors hold at their lengths (a named range counted as 64 B).
+    pub fn heap_bytes(&self) -> u64 {
+        let per_vertex = 12
+            + self.normals.as_ref().map_or(0, |_| 12)
+            + self.uvs.as_ref().map_or(0, |_| 8)
+            + self.tangents.as_ref().map_or(0, |_| 16);
+        self.positions.len() as u64 * per_vertex
+            + self.indices.len() as u64 * 12
+            + self.ranges.len() as u64 * 64
+    }
+
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.indices.len()

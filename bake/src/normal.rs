@@ -222,6 +222,54 @@ pub struct NormalBake {
     pub stats: NormalBakeStats,
 }
 
+/// Bytes a bake of `high` onto `low` with `options` holds at its peak beyond the input meshes:
+/// the copy of the low mesh with tangents, the high face normals (12 B per triangle) and ray
+/// scene, per texel the tile results (40 B: index, rgb, miss fraction, height, counts), the RGB
+/// map (12), the miss mask (4), the height map (4 + 1 for its coverage copy), coverage and its
+/// copy (2) and the dilation seeds with their copy (8), and the rasterizer's samples.
+pub fn peak_bytes(low: &Mesh, high: &Mesh, options: &NormalBakeOptions) -> u64 {
+    let texels = options.width as u64 * options.height as u64;
+    let low_copy = low.heap_bytes() + low.positions.len() as u64 * 16;
+    let per_texel = 40 + 12 + 4 + if options.height_map { 4 + 1 } else { 0 } + 2 + 8;
+    low_copy
+        + high.indices.len() as u64 * (12 + crate::ray::PEAK_BYTES_PER_TRIANGLE)
+        + texels * per_texel
+        + crate::raster::peak_bytes(
+            low.indices.len() as u64,
+            options.width,
+            options.height,
+            options.samples_per_texel,
+        )
+}
+
+/// A signed height `h` (world units, + outward) as a texture value in [0, 1]:
+/// `0.5 + 0.5 · h / window`, clamped, so 0.5 is the low surface and 0 and 1 the ends of the ray
+/// window (`window` the larger of its front and back distances, [`NormalBake::height_window`]).
+#[inline]
+pub fn encode_height(h: f32, window: f32) -> f32 {
+    (0.5 + 0.5 * h / window).clamp(0.0, 1.0)
+}
+
+impl NormalBake {
+    /// The half-range of the encoded height map: the larger of the front and back windows.
+    pub fn height_window(&self) -> f32 {
+        self.stats.max_front.max(self.stats.max_back)
+    }
+
+    /// The height map encoded for an integer or block-compressed texture ([`encode_height`]),
+    /// when one was baked.
+    pub fn encoded_height(&self) -> Option<Image> {
+        let window = self.height_window();
+        self.height.as_ref().map(|distances| {
+            let mut image = distances.clone();
+            for v in &mut image.data {
+                *v = encode_height(*v, window);
+            }
+            image
+        })
+    }
+}
+
 /// The name shared by a low/high pair: `name` without a trailing Blender-style `.NNN` copy
 /// number and then without a trailing `_low`/`_high`/`_lo`/`_hi`/`_lp`/`_hp` (also with `-`,
 /// `.` or a space as separator; the suffix case-insensitive).

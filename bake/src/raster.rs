@@ -44,6 +44,20 @@ pub const MAX_SUPERSAMPLE: u32 = 4;
 /// Largest supported texture edge in texels.
 pub const MAX_RESOLUTION: u32 = 32768;
 
+/// Bytes per sample held per tile and thread (a [`TexelSample`] with slack).
+const SAMPLE_BYTES: u64 = 96;
+
+/// Bytes a rasterizer of a `width × height` map over `triangles` triangles holds at its peak:
+/// the prepared triangles (128 B each, with their bin entries), the tile bins, and the samples of
+/// one tile (`TILE² × samples_per_texel`) per thread of the current pool.
+pub fn peak_bytes(triangles: u64, width: u32, height: u32, samples_per_texel: u32) -> u64 {
+    let tile = TILE as u64;
+    let threads = rayon::current_num_threads() as u64;
+    let per_tile = tile * tile * samples_per_texel.max(1) as u64 * SAMPLE_BYTES;
+    let tiles = (width as u64).div_ceil(tile) * (height as u64).div_ceil(tile);
+    triangles * 128 + tiles * 32 + threads * per_tile
+}
+
 /// UV coordinates beyond this magnitude are not rasterized (keeps fixed point exact in i64).
 const UV_LIMIT: f32 = 16.0;
 

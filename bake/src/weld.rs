@@ -55,35 +55,101 @@ pub fn weld_positions(positions: &[Vec3], relative_tolerance: f32) -> Vec<u32> {
     rep
 }
 
-/// Edge statistics of a mesh after position welding.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct EdgeStats {
+/// The topology of a mesh over welded positions: what the bakers skip (zero-area triangles: no
+/// texels, no hits) or bake through (open, non-manifold and inconsistently wound edges).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Topology {
+    /// Triangles.
+    pub triangles: usize,
+    /// Zero-area triangles (repeated or collinear corners).
+    pub degenerate_triangles: usize,
     /// Distinct undirected edges.
+    #[serde(default)]
     pub edges: usize,
-    /// Edges used by exactly one triangle (open boundary).
-    pub boundary: usize,
-    /// Edges used by more than two triangles.
-    pub non_manifold: usize,
+    /// Edges used by one triangle (open boundary).
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles (fans, duplicated faces).
+    pub non_manifold_edges: usize,
+    /// Edges shared by two triangles that traverse it in the same direction (one is flipped).
+    pub inconsistent_winding_edges: usize,
 }
 
-/// Counts boundary and non-manifold edges over welded positions (degenerate triangles whose
-/// corners weld together are ignored).
-pub fn edge_stats(mesh: &Mesh) -> EdgeStats {
+impl Topology {
+    /// The sum of several meshes' counts (the occluders of an AO bake).
+    pub fn total(parts: impl IntoIterator<Item = Topology>) -> Topology {
+        parts.into_iter().fold(Topology::default(), |a, b| Topology {
+            triangles: a.triangles + b.triangles,
+            degenerate_triangles: a.degenerate_triangles + b.degenerate_triangles,
+            edges: a.edges + b.edges,
+            boundary_edges: a.boundary_edges + b.boundary_edges,
+            non_manifold_edges: a.non_manifold_edges + b.non_manifold_edges,
+            inconsistent_winding_edges: a.inconsistent_winding_edges + b.inconsistent_winding_edges,
+        })
+    }
+}
+
+/// Surveys `mesh`'s topology. Edges are counted over welded positions
+/// ([`DEFAULT_RELATIVE_TOLERANCE`]); triangles whose corners weld together are left out of the
+/// edge counts. Cost: one weld and one hash map over the edges, O(n).
+pub fn survey(mesh: &Mesh) -> Topology {
     let rep = weld_positions(&mesh.positions, DEFAULT_RELATIVE_TOLERANCE);
-    let mut uses: HashMap<(u32, u32), u32> = HashMap::with_capacity(mesh.indices.len() * 3 / 2);
+    // Per undirected edge: uses in (low → high) and (high → low) direction.
+    let mut uses: HashMap<(u32, u32), [u32; 2]> = HashMap::with_capacity(mesh.indices.len() * 3 / 2);
     for t in &mesh.indices {
-        let w = [rep[t[0] as usize], rep[t[1] as usize], rep[t[2] as usize]];
+        let w = t.map(|i| rep[i as usize]);
         if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
             continue;
         }
         for k in 0..3 {
             let (a, b) = (w[k], w[(k + 1) % 3]);
-            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            uses.entry((a.min(b), a.max(b))).or_default()[(a > b) as usize] += 1;
         }
     }
-    EdgeStats {
+    let mut r = Topology {
+        triangles: mesh.indices.len(),
+        degenerate_triangles: mesh.degenerate_triangles().len(),
         edges: uses.len(),
-        boundary: uses.values().filter(|&&c| c == 1).count(),
-        non_manifold: uses.values().filter(|&&c| c > 2).count(),
+        ..Topology::default()
+    };
+    for [forward, backward] in uses.into_values() {
+        match forward + backward {
+            1 => r.boundary_edges += 1,
+            2 if forward != 1 => r.inconsistent_winding_edges += 1,
+            2 => {}
+            _ => r.non_manifold_edges += 1,
+        }
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tetra(flip_one: bool) -> Mesh {
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+        let mut indices = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
+        if flip_one {
+            indices[0] = [0, 1, 2];
+        }
+        Mesh { positions, indices, ..Mesh::default() }
+    }
+
+    #[test]
+    fn a_closed_tetrahedron_is_clean_and_a_flipped_face_shows() {
+        let clean = survey(&tetra(false));
+        assert_eq!(clean, Topology { triangles: 4, edges: 6, ..Topology::default() });
+        let flipped = survey(&tetra(true));
+        assert_eq!(flipped.inconsistent_winding_edges, 3, "{flipped:?}");
+    }
+
+    #[test]
+    fn fans_duplicates_and_zero_area_faces_are_counted() {
+        let mut m = tetra(false);
+        m.indices.push([0, 2, 1]); // a duplicate: its three edges get a third use
+        m.indices.push([1, 1, 2]); // zero area
+        let r = survey(&m);
+        assert_eq!((r.non_manifold_edges, r.degenerate_triangles, r.triangles), (3, 1, 6), "{r:?}");
+        assert_eq!(Topology::total([r, r]).triangles, 12);
     }
 }

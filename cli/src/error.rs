@@ -7,6 +7,9 @@ pub enum CliError {
     /// Bad input from the library (the message already names the file): exit 2.
     #[error(transparent)]
     Bake(#[from] kiln_bake::Error),
+    /// Bad input or settings found by the pipeline (the message names the file): exit 2.
+    #[error(transparent)]
+    Kiln(#[from] kiln::Error),
     /// Bad usage or input detected by the CLI itself: exit 2. The message names the file or flag.
     #[error("{0}")]
     Usage(String),

@@ -1,18 +1,10 @@
-//! The `kiln` command-line tool. It parses arguments, loads inputs, calls the library crates and
-//! writes outputs and reports; it holds no algorithm of its own.
+//! The `kiln` command-line tool. It parses arguments, calls the library (the package `kiln` and
+//! the crates it re-exports), prints and sets the exit code; it holds no algorithm of its own.
 //!
 //! Exit codes: 0 success, 1 a `check` gate failed, 2 bad input or usage.
 
-mod asset_report;
 mod cmd;
-mod config;
 mod error;
-mod gates;
-mod geometry;
-mod html;
-mod incremental;
-mod memory;
-mod pipeline;
 mod progress;
 mod report;
 

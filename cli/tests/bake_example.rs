@@ -22,8 +22,8 @@ fn example_meshes_are_closed_and_the_sculpt_is_detailed() {
     assert_eq!(low.indices.len(), 44);
     assert!(high.indices.len() > 40_000);
     for m in [&low, &high] {
-        let e = kiln_bake::weld::edge_stats(m);
-        assert_eq!((e.boundary, e.non_manifold), (0, 0), "closed, manifold");
+        let e = kiln_bake::weld::survey(m);
+        assert_eq!((e.boundary_edges, e.non_manifold_edges), (0, 0), "closed, manifold");
         assert!(m.degenerate_triangles().is_empty());
     }
     // Every face of the sculpt is carved: the panel centre lies below the frame.

@@ -71,7 +71,7 @@ fn check_mesh(mesh: &Mesh) {
     }
     // What `kiln info` computes on every mesh must not panic either.
     let _ = mesh.degenerate_triangles();
-    let _ = kiln_bake::weld::edge_stats(mesh);
+    let _ = kiln_bake::weld::survey(mesh);
 }
 
 /// A loaded mesh written as glb and read back keeps its triangles corner for corner.

@@ -234,21 +234,45 @@ pub fn rgba8_from_image8(img: &Image8) -> Vec<u8> {
 /// encoding (sRGB-encoded values for sRGB images), which is what the PSNR of the stored
 /// texture measures.
 pub fn compress(images: &[Image], format: TextureFormat, opts: EncodeOptions) -> Result<Texture> {
+    let dims: Vec<_> = images.iter().map(|i| (i.width, i.height)).collect();
     let first = images.first().ok_or_else(|| Error::Invalid("no image levels to compress".into()))?;
-    let mut levels = Vec::with_capacity(images.len());
-    for (i, img) in images.iter().enumerate() {
-        let (w, h) = crate::texture::level_dims(first.width, first.height, i);
-        if (img.width, img.height) != (w, h) {
-            return Err(Error::Invalid(format!(
-                "level {i} is {}x{}, expected {w}x{h}",
-                img.width, img.height
-            )));
+    compress_levels(
+        &dims,
+        first.color_space,
+        format,
+        |i| rgba8_from_image(&images[i]).map_err(|e| Error::Invalid(format!("level {i}: {e}"))),
+        opts,
+    )
+}
+
+/// [`compress`] of 8-bit levels (as from `mip::generate_mips8`): the same texture as from their
+/// float images, without the float copies.
+pub fn compress8(images: &[Image8], format: TextureFormat, opts: EncodeOptions) -> Result<Texture> {
+    let dims: Vec<_> = images.iter().map(|i| (i.width, i.height)).collect();
+    let first = images.first().ok_or_else(|| Error::Invalid("no image levels to compress".into()))?;
+    compress_levels(&dims, first.color_space, format, |i| Ok(rgba8_from_image8(&images[i])), opts)
+}
+
+/// Encodes levels of sizes `dims` (level 0 first, each checked to be half the previous), level
+/// `i` given as RGBA8 by `rgba(i)`.
+fn compress_levels(
+    dims: &[(u32, u32)],
+    space: ColorSpace,
+    format: TextureFormat,
+    rgba: impl Fn(usize) -> Result<Vec<u8>>,
+    opts: EncodeOptions,
+) -> Result<Texture> {
+    let (w0, h0) = dims[0];
+    let mut levels = Vec::with_capacity(dims.len());
+    for (i, &(iw, ih)) in dims.iter().enumerate() {
+        let (w, h) = crate::texture::level_dims(w0, h0, i);
+        if (iw, ih) != (w, h) {
+            return Err(Error::Invalid(format!("level {i} is {iw}x{ih}, expected {w}x{h}")));
         }
-        let rgba = rgba8_from_image(img).map_err(|e| Error::Invalid(format!("level {i}: {e}")))?;
-        levels.push(encode(format, &rgba, w, h, opts)?);
+        levels.push(encode(format, &rgba(i)?, w, h, opts)?);
     }
-    let srgb = first.color_space == ColorSpace::Srgb && format.has_srgb();
-    let tex = Texture { format, srgb, width: first.width, height: first.height, levels };
+    let srgb = space == ColorSpace::Srgb && format.has_srgb();
+    let tex = Texture { format, srgb, width: w0, height: h0, levels };
     tex.validate().map_err(Error::Invalid)?;
     Ok(tex)
 }

@@ -156,6 +156,12 @@ impl MipOptions {
     }
 }
 
+/// Bytes a chain of a `width × height` image holds at its peak beside its input: the working
+/// levels and their scratch, 16 B per texel and channel at 4 channels.
+pub fn peak_bytes(width: u32, height: u32) -> u64 {
+    width as u64 * height as u64 * 4 * 16
+}
+
 /// Number of levels of a full chain for a `width × height` image (down to 1×1).
 pub fn level_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
@@ -472,11 +478,8 @@ fn to_working(image: &Image, layout: Layout) -> (Vec<f32>, usize) {
             out.par_chunks_mut(wc).zip(texels).for_each(|(o, t)| {
                 let x = 2.0 * t[0] - 1.0;
                 let y = 2.0 * t[1] - 1.0;
-                let z = if input_channels == 2 {
-                    (1.0 - x * x - y * y).max(0.0).sqrt()
-                } else {
-                    2.0 * t[2] - 1.0
-                };
+                let z =
+                    if input_channels == 2 { crate::metrics::reconstruct_z(x, y) } else { 2.0 * t[2] - 1.0 };
                 let len = (x * x + y * y + z * z).sqrt();
                 // Unit vectors in, so coarser lengths measure only the spread of directions.
                 let inv = if len > 1e-12 { 1.0 / len } else { 0.0 };

@@ -54,6 +54,11 @@ mod sah;
 mod tests;
 
 use crate::mesh::Mesh;
+
+/// Bytes per triangle a [`Scene`] holds at its peak, with the BVH builder's temporaries and the
+/// loader's transient copies: an upper bound (the binned-SAH build and 8-wide BVH peak at about
+/// 270 B per triangle beyond the mesh).
+pub const PEAK_BYTES_PER_TRIANGLE: u64 = 480;
 #[cfg(test)]
 use bvh::Prepared;
 use bvh::{Triangles, WideBvh};

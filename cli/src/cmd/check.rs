@@ -8,11 +8,11 @@
 //! on a stale bake. With `--report`, the gates recorded in that report (plus `--gate`) are checked
 //! against its figures alone.
 
-use crate::asset_report::{AssetReport, GateResult, REPORT_FILE};
-use crate::config::{self, find_assets, load_asset};
 use crate::error::CliError;
-use crate::gates;
-use crate::incremental;
+use kiln::config::{self, find_assets, load_asset};
+use kiln::gates;
+use kiln::incremental;
+use kiln::report::{AssetReport, GateResult, REPORT_FILE};
 use std::path::PathBuf;
 
 /// Arguments of `kiln check`.

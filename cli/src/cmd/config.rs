@@ -1,8 +1,8 @@
 //! `kiln config <asset.bake.toml> [--json]`: print the fully resolved config of one asset, with
 //! every `kiln.toml` default and the asset's overrides applied, paths relative to the asset file.
 
-use crate::config;
 use crate::error::CliError;
+use kiln::config;
 use std::path::PathBuf;
 
 /// Arguments of `kiln config`.

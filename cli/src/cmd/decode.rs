@@ -1,14 +1,11 @@
 //! `kiln decode <in.dds|in.ktx2> -o <out.png|out.exr> [--level N]`: decode one level of a
-//! texture to an image with kiln's bit-exact decoders.
+//! texture to an image with kiln's bit-exact decoders ([`kiln::tools::decode`]).
 //!
 //! Channels written: BC4/R8 gray; BC5/RG8 RGB with B = 0 (as texture2ddecoder and D3D return
 //! them); everything else RGBA. sRGB textures give PNGs tagged sRGB. RGBA32F levels are best
 //! written as `.exr` (a PNG clamps to [0, 1]).
 
 use crate::error::CliError;
-use kiln_bake::image::Image;
-use kiln_bake::io::image::{write_image, BitDepth};
-use kiln_bake::texture::Texture;
 use std::path::PathBuf;
 
 /// Arguments of `kiln decode`.
@@ -29,31 +26,16 @@ pub struct Args {
 
 /// Runs `kiln decode`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    let tex = Texture::read(&args.input)?;
-    if args.level >= tex.levels.len() {
-        return Err(CliError::file(
-            &args.input,
-            format!("--level {}: the texture has {} level(s)", args.level, tex.levels.len()),
-        ));
-    }
-    let img = tex.level_image(args.level).map_err(|e| CliError::file(&args.input, e))?;
-    let img = if img.channels == 2 {
-        // R, G are two data channels, not gray + alpha: write RGB with B = 0.
-        let data = img.data.chunks_exact(2).flat_map(|p| [p[0], p[1], 0.0]).collect();
-        Image { channels: 3, data, ..img }
-    } else {
-        img
-    };
-    write_image(&args.output, &img, BitDepth::Eight)?;
+    let s = kiln::tools::decode::run(&args.input, &args.output, args.level)?;
     if !args.quiet {
         println!(
             "{}: level {} of {} ({} {}x{}) decoded",
             args.output.display(),
             args.level,
             args.input.display(),
-            tex.format,
-            img.width,
-            img.height
+            s.format,
+            s.width,
+            s.height
         );
     }
     Ok(())

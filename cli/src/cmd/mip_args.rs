@@ -2,10 +2,7 @@
 //! flattened into both, whose flags are the field names of [`kiln_bake::mip::MipOptions`]
 //! (`--wrap-u` ↔ `wrap_u`), so the CLI and the TOML configs speak the same words.
 
-use crate::config::schema::MipsLayer;
-use crate::error::CliError;
-use kiln_bake::image::{ColorSpace, Image};
-use kiln_bake::io::image::read_image;
+use kiln::config::schema::MipsLayer;
 use kiln_bake::mip::{AlphaMode, MipFilter, MipOptions, WrapMode};
 use std::path::PathBuf;
 
@@ -68,19 +65,6 @@ impl MipArgs {
     /// The options from the flags alone.
     pub fn options(&self) -> MipOptions {
         self.apply(&MipOptions::default())
-    }
-
-    /// Reads `--coverage-mask`, checking it against the image size.
-    pub fn load_mask(&self, width: u32, height: u32) -> Result<Option<Image>, CliError> {
-        let Some(path) = &self.coverage_mask else { return Ok(None) };
-        let (mask, _) = read_image(path, ColorSpace::Linear)?;
-        if (mask.width, mask.height) != (width, height) {
-            return Err(CliError::file(
-                path,
-                format!("coverage mask is {}x{}, the image is {width}x{height}", mask.width, mask.height),
-            ));
-        }
-        Ok(Some(mask))
     }
 }
 

@@ -1,14 +1,11 @@
 //! `kiln normal --low <low> --high <high> -o <normal.png>`: bake a tangent-space (or
 //! object-space) normal map of a high-poly mesh onto a low-poly mesh's UVs, with optional height
-//! map, miss mask and JSON report. The algorithm is `kiln_bake::normal`.
+//! map, miss mask and JSON report. The work is [`kiln::tools::normal`].
 
 use crate::error::CliError;
 use clap::builder::TypedValueParser as _;
-use kiln_bake::image::Image;
-use kiln_bake::io::image::{encode_exr, encode_png, BitDepth};
-use kiln_bake::io::mesh::read_mesh;
-use kiln_bake::normal::{bake_normal_map, HitSelection, NormalBakeOptions, NormalBakeStats, RayNormals};
-use std::path::{Path, PathBuf};
+use kiln_bake::normal::{HitSelection, NormalBakeOptions, RayNormals};
+use std::path::PathBuf;
 
 /// Which hit a ray keeps (`--hit`).
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -106,126 +103,14 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// Parses `r,g,b` (0-255 each) or `#rrggbb` into [0, 1] components.
-fn parse_color(s: &str) -> Result<[f32; 3], String> {
-    let bad = || format!("--miss-color: '{s}' is not r,g,b (0-255) or #rrggbb");
-    let bytes: Vec<u8> = if let Some(hex) = s.strip_prefix('#') {
-        if hex.len() != 6 || !hex.is_ascii() {
-            return Err(bad());
-        }
-        (0..3)
-            .map(|i| u8::from_str_radix(&hex[2 * i..2 * i + 2], 16))
-            .collect::<Result<_, _>>()
-            .map_err(|_| bad())?
-    } else {
-        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-        if parts.len() != 3 {
-            return Err(bad());
-        }
-        parts.iter().map(|p| p.parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?
-    };
-    Ok([bytes[0] as f32 / 255.0, bytes[1] as f32 / 255.0, bytes[2] as f32 / 255.0])
-}
-
-fn encode_for(path: &Path, image: &Image, depth: BitDepth, allowed: &[&str]) -> Result<Vec<u8>, CliError> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    if !allowed.contains(&ext.as_str()) {
-        return Err(CliError::file(
-            path,
-            format!("unsupported extension '.{ext}' here (use {})", allowed.join(" or ")),
-        ));
-    }
-    Ok(if ext == "exr" { encode_exr(image)? } else { encode_png(image, depth)? })
-}
-
-/// The report written by `--report`.
-#[derive(serde::Serialize)]
-struct Report<'a> {
-    command: &'static str,
-    low: String,
-    high: String,
-    cage: Option<String>,
-    output: String,
-    height_map: Option<String>,
-    miss_mask: Option<String>,
-    bits: u32,
-    /// Geometry problems of the low mesh: zero-area triangles get no texels
-    /// (`skipped_low_triangles`); the tangent generator's repairs are in `tangents_generated`.
-    low_geometry: crate::geometry::GeometryReport,
-    /// Geometry problems of the high mesh: zero-area triangles are never hit; rays are
-    /// two-sided unless `--ignore-backfaces`, so flipped faces still give their normal.
-    high_geometry: crate::geometry::GeometryReport,
-    #[serde(flatten)]
-    stats: &'a NormalBakeStats,
-}
-
 /// Runs `kiln normal`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    let miss_color = args.miss_color.as_deref().map(parse_color).transpose().map_err(CliError::Usage)?;
-    for (flag, v) in [("--max-front", args.max_front), ("--max-back", args.max_back)] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(CliError::Usage(format!("{flag}: must be a finite distance >= 0 (got {v})")));
-            }
-        }
-    }
-    if args.resolution == 0 || args.resolution > kiln_bake::raster::MAX_RESOLUTION {
-        return Err(CliError::Usage(format!(
-            "--resolution: {} is out of range (1..={})",
-            args.resolution,
-            kiln_bake::raster::MAX_RESOLUTION
-        )));
-    }
-    let max_memory = crate::memory::limit(args.max_memory.as_deref())?;
-    let low = read_mesh(&args.low)?;
-    if low.uvs.is_none() {
-        return Err(CliError::file(&args.low, "the low mesh has no UVs (run `kiln atlas` first)"));
-    }
-    let high = read_mesh(&args.high)?;
-    let cage = match &args.cage {
-        Some(p) => {
-            let c = read_mesh(p)?;
-            if c.indices.len() != low.indices.len() {
-                return Err(CliError::file(
-                    p,
-                    format!(
-                        "the cage has {} triangles but the low mesh has {}: a cage must be the low mesh pushed outward",
-                        c.indices.len(),
-                        low.indices.len()
-                    ),
-                ));
-            }
-            Some(c)
-        }
-        None => None,
-    };
-    let bits =
-        if args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) { 32 } else { args.bits };
-    let need = crate::memory::normal_map(
-        &low,
-        &high,
-        cage.is_some(),
-        args.resolution,
-        args.resolution,
-        args.samples_per_texel,
-        args.height.is_some(),
-        bits,
-    );
-    crate::memory::check(
-        &args.low,
-        &format!("a {r}x{r} normal bake", r = args.resolution),
-        need,
-        max_memory,
-    )?;
-    let max_back = args.max_back.or(args.max_front);
-    if args.cage.is_none() && args.max_front == Some(0.0) && max_back == Some(0.0) {
-        return Err(CliError::Usage("--max-front/--max-back: the ray window is empty".into()));
-    }
-    let opts = NormalBakeOptions {
+    let miss_color = args.miss_color.as_deref().map(kiln::tools::normal::parse_color).transpose()?;
+    let options = NormalBakeOptions {
         width: args.resolution,
         height: args.resolution,
         max_front: args.max_front,
-        max_back,
+        max_back: args.max_back.or(args.max_front),
         y_down: args.y_down,
         samples_per_texel: args.samples_per_texel,
         object_space: args.object_space,
@@ -243,43 +128,23 @@ pub fn run(args: Args) -> Result<(), CliError> {
         miss_color,
         dilate: args.dilate,
     };
-    let baked =
-        bake_normal_map(&low, &high, cage.as_ref(), &opts).map_err(|e| CliError::file(&args.low, e))?;
-    let depth = if args.bits == 16 { BitDepth::Sixteen } else { BitDepth::Eight };
-
-    // Encode everything first, then write: a failure leaves no output at all.
-    let mut files: Vec<(&Path, Vec<u8>)> =
-        vec![(&args.output, encode_for(&args.output, &baked.normal, depth, &["png", "exr"])?)];
-    if let (Some(p), Some(h)) = (&args.height, &baked.height) {
-        files.push((p, encode_for(p, h, depth, &["exr"])?));
-    }
-    if let Some(p) = &args.miss_mask {
-        files.push((p, encode_for(p, &baked.miss_mask, BitDepth::Eight, &["png"])?));
-    }
-    for (path, bytes) in &files {
-        kiln_bake::io::write_atomic(path, bytes)?;
-    }
-    let s = &baked.stats;
-    if let Some(report) = &args.report {
-        let show = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
-        crate::report::write_report(
-            report,
-            &Report {
-                command: "normal",
-                low: args.low.display().to_string(),
-                high: args.high.display().to_string(),
-                cage: show(&args.cage),
-                output: args.output.display().to_string(),
-                height_map: show(&args.height),
-                miss_mask: show(&args.miss_mask),
-                bits: args.bits,
-                low_geometry: crate::geometry::survey(&low),
-                high_geometry: crate::geometry::survey(&high),
-                stats: s,
-            },
-        )?;
+    let request = kiln::tools::normal::Request {
+        low: args.low.clone(),
+        high: args.high.clone(),
+        cage: args.cage.clone(),
+        output: args.output.clone(),
+        height: args.height.clone(),
+        miss_mask: args.miss_mask.clone(),
+        bits: args.bits,
+        options,
+        max_memory: kiln::memory::limit(args.max_memory.as_deref())?,
+    };
+    let report = kiln::tools::normal::run(&request)?;
+    if let Some(path) = &args.report {
+        crate::report::write_report(path, &report)?;
     }
     if !args.quiet {
+        let s = &report.stats;
         println!(
             "kiln normal: {} {}x{} {} space, {} texels, {} missed ({:.3}%), {} spp, window +{:.4}/-{:.4} ({}), {:.3} s",
             args.output.display(),
@@ -297,18 +162,4 @@ pub fn run(args: Args) -> Result<(), CliError> {
         );
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn colours_parse_both_ways_and_reject_junk() {
-        assert_eq!(parse_color("255,0,0").unwrap(), [1.0, 0.0, 0.0]);
-        assert_eq!(parse_color("#00ff00").unwrap(), [0.0, 1.0, 0.0]);
-        assert!(parse_color("256,0,0").is_err());
-        assert!(parse_color("#12345").is_err());
-        assert!(parse_color("red").is_err());
-    }
 }

@@ -9,10 +9,11 @@
 //! PSNR over all channels for scalar maps, mean angular error of the decoded vectors for normal
 //! maps.
 
-use crate::asset_report::{AssetReport, GateResult};
 use crate::config::resolved::Gates;
 use crate::config::Asset;
+use crate::report::{AssetReport, GateResult};
 use kiln_bake::io::image::read_image;
+use kiln_bake::metrics;
 use kiln_bake::ColorSpace;
 use std::path::Path;
 
@@ -213,33 +214,6 @@ pub fn evaluate_files(asset: &Asset, report: &AssetReport, out_dir: &Path) -> Ve
     rows.rows
 }
 
-/// PSNR in dB over all channels of two same-sized images with values in [0, 1].
-pub fn psnr(a: &kiln_bake::Image, b: &kiln_bake::Image) -> Option<f64> {
-    if a.width != b.width || a.height != b.height || a.channels != b.channels {
-        return None;
-    }
-    let mse = a.data.iter().zip(&b.data).map(|(x, y)| ((x - y) as f64).powi(2)).sum::<f64>()
-        / a.data.len().max(1) as f64;
-    Some(if mse == 0.0 { f64::INFINITY } else { 10.0 * (1.0 / mse).log10() })
-}
-
-/// Mean angle in degrees between the unit vectors encoded (`v * 2 - 1`, xyz) in two normal maps.
-pub fn mean_angular_error(a: &kiln_bake::Image, b: &kiln_bake::Image) -> Option<f64> {
-    if a.width != b.width || a.height != b.height || a.channels < 3 || b.channels < 3 {
-        return None;
-    }
-    let (ca, cb) = (a.channels as usize, b.channels as usize);
-    let n = a.width as usize * a.height as usize;
-    let mut sum = 0.0f64;
-    for i in 0..n {
-        let va = glam::Vec3::from_slice(&a.data[i * ca..i * ca + 3]) * 2.0 - 1.0;
-        let vb = glam::Vec3::from_slice(&b.data[i * cb..i * cb + 3]) * 2.0 - 1.0;
-        let cos = va.normalize_or_zero().dot(vb.normalize_or_zero()).clamp(-1.0, 1.0);
-        sum += (cos as f64).acos().to_degrees();
-    }
-    Some(sum / n.max(1) as f64)
-}
-
 /// Golden regression of each map PNG in `out_dir` against `gates.golden.dir`.
 pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> Vec<GateResult> {
     let Some(golden) = &asset.config.gates.golden else { return Vec::new() };
@@ -261,8 +235,11 @@ pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> V
                 continue;
             }
         };
-        let value =
-            if m.name == "normal" { mean_angular_error(&ours, &theirs) } else { psnr(&ours, &theirs) };
+        let value = if m.name == "normal" {
+            metrics::mean_angular_error(&ours, &theirs)
+        } else {
+            metrics::psnr(&ours, &theirs)
+        };
         match value {
             None => rows.push(
                 gate,
@@ -281,40 +258,4 @@ pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> V
         }
     }
     rows.rows
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use kiln_bake::Image;
-
-    #[test]
-    fn psnr_of_known_error() {
-        let a = Image::new(2, 2, 1, ColorSpace::Linear, 0.5);
-        let mut b = a.clone();
-        b.data = vec![0.6; 4];
-        let p = psnr(&a, &b).unwrap();
-        assert!((p - 20.0).abs() < 1e-4, "{p}");
-        assert_eq!(psnr(&a, &a), Some(f64::INFINITY));
-    }
-
-    #[test]
-    fn angular_error_of_a_tilted_map() {
-        let a = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5, 0.5, 1.0],
-        };
-        let d = 30f32.to_radians();
-        let b = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5 + 0.5 * d.sin(), 0.5, 0.5 + 0.5 * d.cos()],
-        };
-        assert!((mean_angular_error(&a, &b).unwrap() - 30.0).abs() < 1e-3);
-    }
 }

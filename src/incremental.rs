@@ -16,7 +16,7 @@
 //! hashed on every build, and it is collision-resistant, so the hash can key a shared remote cache.
 
 use crate::config::Asset;
-use crate::error::CliError;
+use crate::error::Error;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -35,13 +35,13 @@ pub struct Stamp {
 }
 
 /// The input hash of an asset (hex).
-pub fn input_hash(asset: &Asset) -> Result<String, CliError> {
+pub fn input_hash(asset: &Asset) -> Result<String, Error> {
     let mut h = blake3::Hasher::new();
     h.update(b"kiln-bake-input\0");
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
     h.update(b"\0");
     let mut config = serde_json::to_value(&asset.config)
-        .map_err(|e| CliError::file(&asset.file, format!("cannot serialise config: {e}")))?;
+        .map_err(|e| Error::file(&asset.file, format!("cannot serialise config: {e}")))?;
     if let Some(output) = config.get_mut("output").and_then(|o| o.as_object_mut()) {
         output.remove("dir");
     }
@@ -78,7 +78,7 @@ pub fn is_up_to_date(out_dir: &Path, input_hash: &str) -> bool {
 }
 
 /// Writes the stamp (atomically) for outputs already in place.
-pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String)]) -> Result<(), CliError> {
+pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String)]) -> Result<(), Error> {
     let stamp = Stamp {
         kiln_version: env!("CARGO_PKG_VERSION").to_string(),
         input_hash: input_hash.to_string(),
@@ -89,5 +89,5 @@ pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String
             })
             .collect(),
     };
-    crate::report::write_report(&out_dir.join(STAMP_FILE), &stamp)
+    crate::report::write_json(&out_dir.join(STAMP_FILE), &stamp)
 }

@@ -11,7 +11,7 @@ pub mod diagnostics;
 pub mod resolved;
 pub mod schema;
 
-use crate::error::CliError;
+use crate::error::Error;
 use kiln_bake::mip::MipOptions;
 use resolved::*;
 use schema::{Format, Layer, MeshFormat, Quality, Role, SCHEMA_VERSION};
@@ -69,15 +69,15 @@ impl Asset {
 
 /// Expands the command-line arguments into asset files: a file is taken as is, a folder is
 /// searched recursively for `*.bake.toml` (hidden folders skipped), sorted, without duplicates.
-pub fn find_assets(args: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+pub fn find_assets(args: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
     let mut found = Vec::new();
     for arg in args {
-        let meta = std::fs::metadata(arg).map_err(|e| CliError::file(arg, e))?;
+        let meta = std::fs::metadata(arg).map_err(|e| Error::file(arg, e))?;
         if meta.is_dir() {
             let before = found.len();
             walk(arg, &mut found)?;
             if found.len() == before {
-                return Err(CliError::file(arg, format!("no *{ASSET_SUFFIX} file in this folder")));
+                return Err(Error::file(arg, format!("no *{ASSET_SUFFIX} file in this folder")));
             }
         } else {
             found.push(arg.clone());
@@ -88,9 +88,9 @@ pub fn find_assets(args: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
     Ok(found)
 }
 
-fn walk(dir: &Path, found: &mut Vec<PathBuf>) -> Result<(), CliError> {
+fn walk(dir: &Path, found: &mut Vec<PathBuf>) -> Result<(), Error> {
     let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| CliError::file(dir, e))?
+        .map_err(|e| Error::file(dir, e))?
         .filter_map(|e| e.ok())
         .map(|e| e.path())
         .collect();
@@ -111,18 +111,18 @@ fn walk(dir: &Path, found: &mut Vec<PathBuf>) -> Result<(), CliError> {
 
 /// Reads, layers and resolves one asset config. `gate_overrides` are `--gate NAME=VALUE`
 /// arguments applied over the file's `[gates]`.
-pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, CliError> {
+pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, Error> {
     let dir = match file.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
     let own = read_layer(file)?;
     if own.root.is_some() {
-        return Err(CliError::file(file, "`root` belongs in a kiln.toml, not in an asset config"));
+        return Err(Error::file(file, "`root` belongs in a kiln.toml, not in an asset config"));
     }
     // Folder defaults, nearest first while searching, applied farthest first.
     let mut defaults = Vec::new();
-    let abs = std::fs::canonicalize(&dir).map_err(|e| CliError::file(&dir, e))?;
+    let abs = std::fs::canonicalize(&dir).map_err(|e| Error::file(&dir, e))?;
     let mut up = PathBuf::new();
     let mut here = Some(abs.as_path());
     while let Some(d) = here {
@@ -132,7 +132,7 @@ pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, CliEr
             let layer = read_layer(&candidate).map_err(|e| rename_error(e, &candidate, &shown))?;
             for (key, present) in [("name", layer.name.is_some()), ("textures", layer.textures.is_some())] {
                 if present {
-                    return Err(CliError::file(&shown, format!("`{key}` belongs in an asset's *.bake.toml")));
+                    return Err(Error::file(&shown, format!("`{key}` belongs in an asset's *.bake.toml")));
                 }
             }
             let stop = layer.root == Some(true);
@@ -156,7 +156,7 @@ pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, CliEr
     merge_into(&mut merged, to_table(&own, file)?);
     let mut layer: Layer = toml::Value::Table(merged)
         .try_into()
-        .map_err(|e: toml::de::Error| CliError::file(file, format!("merging defaults: {}", e.message())))?;
+        .map_err(|e: toml::de::Error| Error::file(file, format!("merging defaults: {}", e.message())))?;
     for spec in gate_overrides {
         apply_gate(&mut layer, spec)?;
     }
@@ -164,29 +164,29 @@ pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, CliEr
     Ok(Asset { file: file.to_path_buf(), dir, defaults: applied, config })
 }
 
-fn rename_error(e: CliError, from: &Path, to: &Path) -> CliError {
+fn rename_error(e: Error, from: &Path, to: &Path) -> Error {
     match e {
-        CliError::Usage(m) => {
-            CliError::Usage(m.replacen(&from.display().to_string(), &to.display().to_string(), 1))
+        Error::Input(m) => {
+            Error::Input(m.replacen(&from.display().to_string(), &to.display().to_string(), 1))
         }
         other => other,
     }
 }
 
 /// Parses one file into a layer; errors carry line, column and key path.
-pub fn read_layer(file: &Path) -> Result<Layer, CliError> {
-    let bytes = std::fs::read(file).map_err(|e| CliError::file(file, e))?;
+pub fn read_layer(file: &Path) -> Result<Layer, Error> {
+    let bytes = std::fs::read(file).map_err(|e| Error::file(file, e))?;
     let text =
-        String::from_utf8(bytes).map_err(|_| CliError::file(file, "not UTF-8 text (TOML must be UTF-8)"))?;
+        String::from_utf8(bytes).map_err(|_| Error::file(file, "not UTF-8 text (TOML must be UTF-8)"))?;
     parse_layer(file, &text)
 }
 
 /// Parses TOML `text` of `file` into a layer.
-pub fn parse_layer(file: &Path, text: &str) -> Result<Layer, CliError> {
+pub fn parse_layer(file: &Path, text: &str) -> Result<Layer, Error> {
     let layer: Layer =
-        toml::from_str(text).map_err(|e| CliError::Usage(diagnostics::describe(file, text, &e)))?;
+        toml::from_str(text).map_err(|e| Error::Input(diagnostics::describe(file, text, &e)))?;
     if layer.schema.is_none() {
-        return Err(CliError::Usage(format!(
+        return Err(Error::Input(format!(
             "{}:1:1: missing `schema = {SCHEMA_VERSION}` (the version of this file's format)",
             file.display()
         )));
@@ -194,8 +194,8 @@ pub fn parse_layer(file: &Path, text: &str) -> Result<Layer, CliError> {
     Ok(layer)
 }
 
-fn to_table(layer: &Layer, file: &Path) -> Result<toml::Table, CliError> {
-    toml::Table::try_from(layer).map_err(|e| CliError::file(file, format!("cannot re-serialise: {e}")))
+fn to_table(layer: &Layer, file: &Path) -> Result<toml::Table, Error> {
+    toml::Table::try_from(layer).map_err(|e| Error::file(file, format!("cannot re-serialise: {e}")))
 }
 
 /// Deep merge: tables merge key by key, anything else (arrays included) is replaced.
@@ -212,8 +212,8 @@ fn merge_into(base: &mut toml::Table, over: toml::Table) {
 
 /// Applies `--gate section.key=value` (TOML syntax for the value; a bare word is taken as a
 /// string) over the layer's gates.
-fn apply_gate(layer: &mut Layer, spec: &str) -> Result<(), CliError> {
-    let bad = |m: String| CliError::Usage(format!("--gate {spec}: {m}"));
+fn apply_gate(layer: &mut Layer, spec: &str) -> Result<(), Error> {
+    let bad = |m: String| Error::Input(format!("--gate {spec}: {m}"));
     let (name, value) = spec.split_once('=').ok_or_else(|| bad("expected NAME=VALUE".into()))?;
     let (name, value) = (name.trim(), value.trim());
     if name.is_empty() || !name.contains('.') {
@@ -308,17 +308,17 @@ fn mips_of(global: Option<&schema::MipsLayer>, own: Option<&schema::MipsLayer>, 
     o
 }
 
-fn missing(file: &Path, key: &str, hint: &str) -> CliError {
-    CliError::file(file, format!("missing `{key}`{hint}"))
+fn missing(file: &Path, key: &str, hint: &str) -> Error {
+    Error::file(file, format!("missing `{key}`{hint}"))
 }
 
 /// Applies every default to the merged layer.
-fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
+fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, Error> {
     let stem = file.file_name().and_then(|n| n.to_str()).unwrap_or("asset");
     let name =
         layer.name.clone().unwrap_or_else(|| stem.strip_suffix(ASSET_SUFFIX).unwrap_or(stem).to_string());
     if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
-        return Err(CliError::file(file, format!("`name` = {name:?} cannot name an output folder")));
+        return Err(Error::file(file, format!("`name` = {name:?} cannot name an output folder")));
     }
     let inputs = layer.inputs.clone().unwrap_or_default();
     let low = inputs.low.ok_or_else(|| missing(file, "inputs.low", " (the low-poly mesh)"))?;
@@ -397,7 +397,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
             .name
             .unwrap_or_else(|| tfile.file_stem().and_then(|s| s.to_str()).unwrap_or("texture").to_string());
         if !names.insert(tname.clone()) || ["ao", "normal", "height"].contains(&tname.as_str()) {
-            return Err(CliError::file(
+            return Err(Error::file(
                 file,
                 format!(
                     "`{}` = {tname:?} is already the name of another output; set a unique `name`",
@@ -422,7 +422,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
     let o = layer.output.clone().unwrap_or_default();
     let naming = o.naming.unwrap_or_else(|| "{name}_{map}".to_string());
     if !naming.contains("{map}") || naming.contains(['/', '\\']) {
-        return Err(CliError::file(
+        return Err(Error::file(
             file,
             format!("`output.naming` = {naming:?} must contain {{map}} and no '/'"),
         ));
@@ -454,7 +454,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
 }
 
 /// Applies defaults to `[gates]`.
-fn resolve_gates(g: schema::GatesLayer, file: &Path) -> Result<Gates, CliError> {
+fn resolve_gates(g: schema::GatesLayer, file: &Path) -> Result<Gates, Error> {
     let (ga, gm, gt) =
         (g.atlas.unwrap_or_default(), g.maps.unwrap_or_default(), g.textures.unwrap_or_default());
     let golden = match g.golden {
@@ -485,11 +485,11 @@ fn resolve_gates(g: schema::GatesLayer, file: &Path) -> Result<Gates, CliError> 
 }
 
 /// Applies `--gate` overrides to gates already resolved (those recorded in a report).
-pub fn override_gates(base: Gates, specs: &[String], file: &Path) -> Result<Gates, CliError> {
-    let table = toml::Table::try_from(&base).map_err(|e| CliError::file(file, e))?;
+pub fn override_gates(base: Gates, specs: &[String], file: &Path) -> Result<Gates, Error> {
+    let table = toml::Table::try_from(&base).map_err(|e| Error::file(file, e))?;
     let gates: schema::GatesLayer = toml::Value::Table(table)
         .try_into()
-        .map_err(|e: toml::de::Error| CliError::file(file, format!("recorded gates: {}", e.message())))?;
+        .map_err(|e: toml::de::Error| Error::file(file, format!("recorded gates: {}", e.message())))?;
     let mut layer = Layer { gates: Some(gates), ..Layer::default() };
     for spec in specs {
         apply_gate(&mut layer, spec)?;
@@ -499,9 +499,9 @@ pub fn override_gates(base: Gates, specs: &[String], file: &Path) -> Result<Gate
 
 /// A normal map needs two channels (BC5, or BC1/BC3/BC7 for three); a one-channel format
 /// would drop the vector.
-fn check_format_fits(file: &Path, key: &str, format: Format, normal: bool) -> Result<(), CliError> {
+fn check_format_fits(file: &Path, key: &str, format: Format, normal: bool) -> Result<(), Error> {
     if normal && format == Format::Bc4 {
-        return Err(CliError::file(
+        return Err(Error::file(
             file,
             format!("`{key}` = bc4 keeps one channel; a normal map needs bc5 (or bc7)"),
         ));
@@ -515,7 +515,7 @@ mod tests {
 
     fn err(text: &str) -> String {
         match parse_layer(Path::new("a.bake.toml"), text) {
-            Err(CliError::Usage(m)) => m,
+            Err(Error::Input(m)) => m,
             other => panic!("expected an error, got {other:?}"),
         }
     }

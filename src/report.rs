@@ -3,7 +3,23 @@
 //! Fields are snake_case; times in seconds, sizes in texels, angles in degrees, PSNR in dB.
 
 use crate::config::resolved::Gates;
+use crate::error::Error;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Writes `value` as pretty JSON (with a final newline) to `path` atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
+    kiln_bake::io::write_atomic(path, json_text(path, value)?.as_bytes())?;
+    Ok(())
+}
+
+/// `value` as pretty JSON with a final newline; `path` names it in the error.
+pub fn json_text<T: Serialize>(path: &Path, value: &T) -> Result<String, Error> {
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::file(path, format!("cannot serialise report: {e}")))?;
+    text.push('\n');
+    Ok(text)
+}
 
 /// File name of the JSON report inside an asset's output folder.
 pub const REPORT_FILE: &str = "report.json";
@@ -45,17 +61,17 @@ pub struct AssetReport {
     pub gates: Vec<GateResult>,
 }
 
-/// [`crate::geometry`] counts of each input mesh.
+/// [`kiln_bake::weld::survey`] counts of each input mesh.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct InputGeometry {
     /// The low mesh as read (before the atlas).
-    pub low: crate::geometry::GeometryReport,
+    pub low: kiln_bake::weld::Topology,
     /// The high mesh.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub high: Option<crate::geometry::GeometryReport>,
+    pub high: Option<kiln_bake::weld::Topology>,
     /// The occluders, summed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub occluders: Option<crate::geometry::GeometryReport>,
+    pub occluders: Option<kiln_bake::weld::Topology>,
 }
 
 /// Time of one stage.

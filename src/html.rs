@@ -6,7 +6,7 @@
 //! `#image-check` (`data-decoded`, `data-failed`), so a person sees at a glance, and a headless
 //! browser test can read it back from the DOM.
 
-use crate::asset_report::{AssetReport, GateResult, TextureOutput};
+use crate::report::{AssetReport, GateResult, TextureOutput};
 use base64::Engine;
 use std::fmt::Write;
 

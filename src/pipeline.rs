@@ -1,25 +1,104 @@
 //! One asset's bake, in memory: load → atlas → bakes → dilate → mips → compress, producing the
 //! output files' bytes, the report and the pictures of `report.html`. Writing is the caller's
-//! (`cmd::bake`), so nothing touches the output folder until everything has been computed.
+//! ([`crate::build`]), so nothing touches the output folder until everything has been computed.
 //!
 //! Every stage is a call into the library crates (`kiln_atlas`, `kiln_bake`); this module only
-//! maps config keys onto their option structs and collects figures.
+//! maps config keys onto their option structs and collects figures. Data stays in its type: the
+//! meshes are read once ([`load`]), 8-bit textures run the 8-bit mip chain and encoder without a
+//! float copy, and the baked maps' coverage goes to the mip chain as the bakers give it.
 
-use crate::asset_report::*;
 use crate::config::resolved::Encode;
 use crate::config::schema::{Container, Format, Quality};
 use crate::config::Asset;
-use crate::error::CliError;
+use crate::error::Error;
 use crate::html::Picture;
-use indicatif::ProgressBar;
+use crate::report::*;
 use kiln_bake::bc::EncodeOptions;
-use kiln_bake::io::image::{encode_png, BitDepth, Pixels};
+use kiln_bake::io::image::{encode_png, encode_png8, BitDepth, Pixels};
 use kiln_bake::io::mesh::{load_mesh, MeshExtras};
 use kiln_bake::mesh::Mesh;
-use kiln_bake::texture::TextureFormat;
+use kiln_bake::metrics;
+use kiln_bake::texture::{Texture, TextureFormat};
 use kiln_bake::{Image, Image8};
 use std::path::Path;
 use std::time::Instant;
+
+/// Told about an asset's stages as they run, e.g. to drive a progress bar. Every method has an
+/// empty default; `()` is the silent implementation.
+pub trait Progress: Sync {
+    /// `asset`'s bake starts; it has `stages` stages ([`stage_count`]).
+    fn start(&self, _asset: &str, _stages: u64) {}
+    /// Stage `name` of `asset` starts.
+    fn stage(&self, _asset: &str, _name: &str) {}
+    /// A stage of `asset` finished.
+    fn advance(&self, _asset: &str) {}
+    /// `asset`'s bake finished (or failed).
+    fn finish(&self, _asset: &str) {}
+}
+
+impl Progress for () {}
+
+/// An asset's meshes, read once: what the memory estimate, the geometry survey and the bake
+/// all take.
+pub struct Inputs {
+    /// The low mesh (`inputs.low`).
+    pub low: Mesh,
+    /// The high mesh (`inputs.high`).
+    pub high: Option<Mesh>,
+    /// The cage (`inputs.cage`), as many triangles as the low mesh.
+    pub cage: Option<Mesh>,
+    /// The AO occluders (`inputs.occluders`).
+    pub occluders: Vec<Mesh>,
+    /// The readers' warnings, naming the file.
+    pub warnings: Vec<String>,
+    /// Time spent reading.
+    pub seconds: f64,
+}
+
+impl Inputs {
+    /// The geometry survey of every input mesh (the low one as read, before the atlas).
+    pub fn geometry(&self) -> InputGeometry {
+        use kiln_bake::weld::{survey, Topology};
+        InputGeometry {
+            low: survey(&self.low),
+            high: self.high.as_ref().map(survey),
+            occluders: (!self.occluders.is_empty())
+                .then(|| Topology::total(self.occluders.iter().map(survey))),
+        }
+    }
+}
+
+/// Reads an asset's meshes; refuses a cage whose triangles do not match the low mesh's.
+pub fn load(asset: &Asset) -> Result<Inputs, Error> {
+    let c = &asset.config;
+    let start = Instant::now();
+    let mut warnings = Vec::new();
+    let mut read = |path: &Path, what: &str| -> Result<Mesh, Error> {
+        let full = asset.path(path);
+        let loaded = load_mesh(&full)?;
+        warnings.extend(loaded.warnings.into_iter().map(|w| format!("{what} {}: {w}", full.display())));
+        Ok(loaded.mesh)
+    };
+    let low = read(&c.inputs.low, "low mesh")?;
+    let high = c.inputs.high.as_ref().map(|p| read(p, "high mesh")).transpose()?;
+    let cage = c.inputs.cage.as_ref().map(|p| read(p, "cage")).transpose()?;
+    let occluders = c.inputs.occluders.iter().map(|p| read(p, "occluder")).collect::<Result<Vec<_>, _>>()?;
+    if let Some(cage) = &cage {
+        // The atlas keeps the faces and their corner order, so the cage matches the low mesh
+        // triangle for triangle before and after it.
+        if cage.indices.len() != low.indices.len() {
+            return Err(Error::file(
+                &asset.file,
+                format!(
+                    "`inputs.cage` has {} triangles but `inputs.low` has {}: a cage is the low mesh pushed outward",
+                    cage.indices.len(),
+                    low.indices.len()
+                ),
+            ));
+        }
+    }
+    Ok(Inputs { low, high, cage, occluders, warnings, seconds: start.elapsed().as_secs_f64() })
+}
 
 /// The outputs of one asset, not yet written.
 pub struct Baked {
@@ -42,25 +121,21 @@ pub fn stage_count(asset: &Asset) -> u64 {
 
 struct Run<'a> {
     asset: &'a Asset,
-    bar: &'a ProgressBar,
+    progress: &'a dyn Progress,
     baked: Baked,
 }
 
 impl Run<'_> {
     /// Times `f` as stage `name` and advances the progress bar.
-    fn stage<T>(
-        &mut self,
-        name: &str,
-        f: impl FnOnce(&mut Self) -> Result<T, CliError>,
-    ) -> Result<T, CliError> {
-        self.bar.set_message(name.to_string());
+    fn stage<T>(&mut self, name: &str, f: impl FnOnce(&mut Self) -> Result<T, Error>) -> Result<T, Error> {
+        self.progress.stage(&self.asset.config.name, name);
         let t = Instant::now();
         let out = f(self)?;
         self.baked
             .report
             .stages
             .push(StageTime { stage: name.to_string(), seconds: t.elapsed().as_secs_f64() });
-        self.bar.inc(1);
+        self.progress.advance(&self.asset.config.name);
         Ok(out)
     }
 
@@ -79,63 +154,80 @@ impl Run<'_> {
         enc: &Encode,
         coverage: Option<&Image>,
         normal: bool,
-    ) -> Result<TextureOutput, CliError> {
+    ) -> Result<TextureOutput, Error> {
         let t = Instant::now();
         let chain = kiln_bake::mip::generate_mips(image, &enc.mips, coverage)
-            .map_err(|e| CliError::Usage(format!("{}: {name}: mips: {e}", self.asset.file.display())))?;
+            .map_err(|e| self.failed(name, "mips", e))?;
         let mips_seconds = t.elapsed().as_secs_f64();
-        self.encode_levels(name, &chain.levels, mips_seconds, enc, normal)
+        let t = Instant::now();
+        let tex = kiln_bake::bc::compress(&chain.levels, texture_format(enc.format), encode_options(enc))
+            .map_err(|e| self.failed(name, "compress", e))?;
+        let encode_seconds = t.elapsed().as_secs_f64();
+        let decoded0 = tex.level_image(0)?;
+        let source = &chain.levels[0];
+        let channels = metrics::stored_channels(tex.format, source.has_alpha());
+        let psnr_db = metrics::channel_psnr(&decoded0, source, channels);
+        let angular = normal.then(|| angular_error(&decoded0, source)).flatten();
+        let seconds = (mips_seconds, encode_seconds);
+        self.finish_texture(name, enc, tex, decoded0, psnr_db, angular, seconds)
     }
 
-    /// [`Run::encode`] of a texture read as 8-bit codes: the 8-bit mip chain (the float chain's
-    /// bytes, see `kiln_bake::mip::generate_mips8`), its levels then handed on as float images.
+    /// [`Run::encode`] of a texture read as 8-bit codes: the 8-bit mip chain and encoder (the
+    /// float chain's bytes, see `kiln_bake::mip::generate_mips8`), no float copy of the levels.
     fn encode8(
         &mut self,
         name: &str,
         image: Image8,
         enc: &Encode,
         normal: bool,
-    ) -> Result<TextureOutput, CliError> {
+    ) -> Result<TextureOutput, Error> {
         let t = Instant::now();
         let chain = kiln_bake::mip::generate_mips8(image, &enc.mips, None)
-            .map_err(|e| CliError::Usage(format!("{}: {name}: mips: {e}", self.asset.file.display())))?;
-        let levels: Vec<Image> = chain.levels.iter().map(Image8::to_float).collect();
+            .map_err(|e| self.failed(name, "mips", e))?;
         let mips_seconds = t.elapsed().as_secs_f64();
-        self.encode_levels(name, &levels, mips_seconds, enc, normal)
+        let t = Instant::now();
+        let tex = kiln_bake::bc::compress8(&chain.levels, texture_format(enc.format), encode_options(enc))
+            .map_err(|e| self.failed(name, "compress", e))?;
+        let encode_seconds = t.elapsed().as_secs_f64();
+        let decoded0 = tex.level_image(0)?;
+        let source = &chain.levels[0];
+        let channels = metrics::stored_channels(tex.format, source.has_alpha());
+        let psnr_db = metrics::channel_psnr8(&decoded0, source, channels);
+        let angular = normal.then(|| angular_error(&decoded0, &source.to_float())).flatten();
+        let seconds = (mips_seconds, encode_seconds);
+        self.finish_texture(name, enc, tex, decoded0, psnr_db, angular, seconds)
     }
 
-    /// Compress → container bytes for a finished chain (`levels[0]` the full size).
-    fn encode_levels(
+    /// An error of stage `what` of map or texture `name`, naming the asset file.
+    fn failed(&self, name: &str, what: &str, e: kiln_bake::Error) -> Error {
+        Error::Input(format!("{}: {name}: {what}: {e}", self.asset.file.display()))
+    }
+
+    /// Container bytes, a picture per level and the figures of a compressed texture.
+    #[allow(clippy::too_many_arguments)]
+    fn finish_texture(
         &mut self,
         name: &str,
-        levels: &[Image],
-        mips_seconds: f64,
         enc: &Encode,
-        normal: bool,
-    ) -> Result<TextureOutput, CliError> {
-        let format = texture_format(enc.format);
-        let opts = EncodeOptions { quality: bc_quality(enc.quality), alpha_cutoff: None };
-        let t = Instant::now();
-        let tex = kiln_bake::bc::compress(levels, format, opts)
-            .map_err(|e| CliError::Usage(format!("{}: {name}: compress: {e}", self.asset.file.display())))?;
-        let encode_seconds = t.elapsed().as_secs_f64();
+        tex: Texture,
+        decoded0: Image,
+        psnr_db: Option<f64>,
+        angular_error_deg: Option<f64>,
+        (mips_seconds, encode_seconds): (f64, f64),
+    ) -> Result<TextureOutput, Error> {
         let (ext, bytes) = match self.asset.config.output.container {
             Container::Ktx2 => ("ktx2", kiln_bake::io::ktx2::encode_ktx2(&tex)?),
             Container::Dds => ("dds", kiln_bake::io::dds::encode_dds(&tex)?),
         };
         let file = self.file_name(name, ext);
-        let decoded0 = tex.level_image(0)?;
-        // PSNR over the channels the format stores (for a normal map too: what `textures.min_psnr`
-        // gates), and for a normal map also the mean angle between decoded and source vectors.
-        let psnr_db = channel_psnr(&decoded0, &levels[0], enc.format);
-        let angular_error_deg = if normal {
-            crate::gates::mean_angular_error(&normal_rgb(&decoded0), &normal_rgb(&levels[0]))
-        } else {
-            None
-        };
+        let normal = angular_error_deg.is_some();
+        let mut decoded0 = Some(decoded0);
         for i in 0..tex.levels.len() {
-            let level = if i == 0 { decoded0.clone() } else { tex.level_image(i)? };
-            let shown = if normal { normal_rgb(&level) } else { level };
+            let level = match decoded0.take() {
+                Some(level) => level,
+                None => tex.level_image(i)?,
+            };
+            let shown = if normal { metrics::normal_map_rgb(&level) } else { level };
             let png = encode_png(&shown, BitDepth::Eight)?;
             let (w, h) = tex.level_dims(i);
             self.baked.pictures.push(Picture {
@@ -166,7 +258,7 @@ impl Run<'_> {
         image: &Image,
         baked: &[bool],
         seconds: f64,
-    ) -> Result<MapReport, CliError> {
+    ) -> Result<MapReport, Error> {
         let c = &self.asset.config;
         let nan_texels = image.data.iter().filter(|v| !v.is_finite()).count() as u64;
         let covered = baked.iter().filter(|b| **b).count();
@@ -174,8 +266,12 @@ impl Run<'_> {
         if c.output.png {
             let depth = if c.output.bits == 16 { BitDepth::Sixteen } else { BitDepth::Eight };
             let file = self.file_name(name, "png");
-            let shown = if name == "normal" { normal_rgb(image) } else { image.clone() };
-            self.baked.files.push((file.clone(), encode_png(&shown, depth)?));
+            let bytes = if name == "normal" {
+                encode_png(&metrics::normal_map_rgb(image), depth)?
+            } else {
+                encode_png(image, depth)?
+            };
+            self.baked.files.push((file.clone(), bytes));
             png = Some(file);
         }
         Ok(MapReport {
@@ -192,19 +288,10 @@ impl Run<'_> {
     fn warn(&mut self, message: String) {
         self.baked.report.warnings.push(message);
     }
-
-    fn load(&mut self, path: &Path, what: &str) -> Result<Mesh, CliError> {
-        let full = self.asset.path(path);
-        let loaded = load_mesh(&full)?;
-        for w in loaded.warnings {
-            self.warn(format!("{what} {}: {w}", full.display()));
-        }
-        Ok(loaded.mesh)
-    }
 }
 
-/// Bakes one asset in memory.
-pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
+/// Bakes one asset in memory from its meshes as [`load`] read them.
+pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Baked, Error> {
     let c = &asset.config;
     let report = AssetReport {
         kiln_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -212,34 +299,17 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
         config: asset.file.display().to_string(),
         ..AssetReport::default()
     };
-    let mut run = Run { asset, bar, baked: Baked { files: Vec::new(), report, pictures: Vec::new() } };
+    let mut run = Run { asset, progress, baked: Baked { files: Vec::new(), report, pictures: Vec::new() } };
 
-    let (mut low, high, cage, occluders) = run.stage("load", |r| {
-        let low = r.load(&c.inputs.low, "low mesh")?;
-        let high = c.inputs.high.as_ref().map(|p| r.load(p, "high mesh")).transpose()?;
-        let cage = c.inputs.cage.as_ref().map(|p| r.load(p, "cage")).transpose()?;
-        let occluders =
-            c.inputs.occluders.iter().map(|p| r.load(p, "occluder")).collect::<Result<Vec<_>, _>>()?;
-        Ok((low, high, cage, occluders))
-    })?;
-    if let Some(cage) = &cage {
-        // The atlas keeps the faces and their corner order, so the cage matches the low mesh
-        // triangle for triangle before and after it.
-        if cage.indices.len() != low.indices.len() {
-            return Err(CliError::file(
-                &asset.file,
-                format!(
-                    "`inputs.cage` has {} triangles but `inputs.low` has {}: a cage is the low mesh pushed outward",
-                    cage.indices.len(),
-                    low.indices.len()
-                ),
-            ));
-        }
-    }
+    let Inputs { mut low, high, cage, occluders, warnings, seconds } = inputs;
+    run.progress.stage(&c.name, "load");
+    run.baked.report.warnings = warnings;
+    run.baked.report.stages.push(StageTime { stage: "load".to_string(), seconds });
+    run.progress.advance(&c.name);
 
     if c.atlas.use_existing_uvs {
         if low.uvs.is_none() {
-            return Err(CliError::file(
+            return Err(Error::file(
                 &asset.file,
                 format!(
                     "`atlas.use_existing_uvs` is set, but {} has no UVs; remove it to generate an atlas",
@@ -295,7 +365,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
             let occ: Vec<&Mesh> = occluders.iter().collect();
             let res = ao.resolution;
             let baked = kiln_bake::ao::bake_ao_map(&low, &occ, res, res, &settings, &|_| {})
-                .map_err(|e| CliError::Usage(format!("{}: maps.ao: {e}", asset.file.display())))?;
+                .map_err(|e| Error::Input(format!("{}: maps.ao: {e}", asset.file.display())))?;
             let coverage = mask_image(&baked.baked, res, res);
             let mut report = r.map_report("ao", &baked.image, &baked.baked, baked.timings.bake_seconds())?;
             report.rays = Some(baked.rays);
@@ -308,7 +378,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
         // `resolve` refuses normal/height maps without `inputs.high`; checked again here so a
         // config built some other way still fails with the file and the field.
         let Some(high) = high.as_ref() else {
-            return Err(CliError::file(
+            return Err(Error::file(
                 &asset.file,
                 "missing `inputs.high` (the high-poly mesh the normal and height maps come from)",
             ));
@@ -356,7 +426,7 @@ pub fn bake(asset: &Asset, bar: &ProgressBar) -> Result<Baked, CliError> {
 
 /// The normal baker's options from `[maps.normal]` (its defaults when only `[maps.height]` is
 /// set: the height map shares the normal map's rays).
-fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal::NormalBakeOptions {
+pub fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal::NormalBakeOptions {
     let mut o =
         kiln_bake::normal::NormalBakeOptions { height_map: c.maps.height.is_some(), ..Default::default() };
     match (&c.maps.normal, &c.maps.height) {
@@ -389,17 +459,17 @@ fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal
 /// The normal stage: one `kiln_bake::normal` bake of `high` onto `low` (whose MikkTSpace
 /// tangents, generated in the mesh stage, are the ones written with the mesh), giving the
 /// normal map (BC5 by default, renormalised chart-aware mips) and/or the height map (BC4 by
-/// default, stored as `0.5 + 0.5 * h / window`).
-fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) -> Result<(), CliError> {
+/// default, stored as [`kiln_bake::normal::encode_height`]).
+fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) -> Result<(), Error> {
     let c = &r.asset.config;
     let opts = normal_options(c);
     let baked = kiln_bake::normal::bake_normal_map(low, high, cage, &opts).map_err(|e| {
         let key = if c.maps.normal.is_some() { "maps.normal" } else { "maps.height" };
-        CliError::Usage(format!("{}: {key}: {e}", r.asset.file.display()))
+        Error::Input(format!("{}: {key}: {e}", r.asset.file.display()))
     })?;
     let s = &baked.stats;
     let coverage = mask_image(&baked.coverage, opts.width, opts.height);
-    let window = s.max_front.max(s.max_back);
+    let window = baked.height_window();
     let describe = |report: &mut MapReport| {
         report.miss_percent = Some(s.miss_percent);
         report.rays = Some(s.samples as u64);
@@ -415,11 +485,7 @@ fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) 
         report.texture = Some(r.encode("normal", &baked.normal, &n.encode, Some(&coverage), true)?);
         r.baked.report.maps.push(report);
     }
-    if let (Some(h), Some(distances)) = (&c.maps.height, &baked.height) {
-        let mut image = distances.clone();
-        for v in &mut image.data {
-            *v = (0.5 + 0.5 * *v / window).clamp(0.0, 1.0);
-        }
+    if let (Some(h), Some(image)) = (&c.maps.height, baked.encoded_height()) {
         // The same rays as the normal map: the bake time is that one bake's.
         let mut report = r.map_report("height", &image, &baked.coverage, s.bake_seconds)?;
         describe(&mut report);
@@ -454,65 +520,13 @@ fn bc_quality(q: Quality) -> kiln_bake::bc::Quality {
     }
 }
 
-/// One texel as RGBA the way the encoder sees it (gray → RGB, missing alpha → 1).
-fn rgba_of(p: &[f32]) -> [f32; 4] {
-    match p.len() {
-        1 => [p[0], p[0], p[0], 1.0],
-        2 => [p[0], p[0], p[0], p[1]],
-        3 => [p[0], p[1], p[2], 1.0],
-        _ => [p[0], p[1], p[2], p[3]],
-    }
+fn encode_options(enc: &Encode) -> EncodeOptions {
+    EncodeOptions { quality: bc_quality(enc.quality), alpha_cutoff: None }
 }
 
-/// An image's texels as RGBA (see [`rgba_of`]).
-fn rgba(img: &Image) -> Vec<[f32; 4]> {
-    img.data.chunks_exact(img.channels as usize).map(rgba_of).collect()
-}
-
-/// PSNR in dB of a decoded level against its source over the channels the format stores
-/// (BC4: R; BC5: R, G; BC1: RGB; BC3/BC7: RGB, plus A when the source has alpha), in the
-/// images' own encoding (sRGB values for sRGB textures).
-fn channel_psnr(decoded: &Image, source: &Image, format: Format) -> Option<f64> {
-    let channels: &[usize] = match format {
-        Format::Bc4 => &[0],
-        Format::Bc5 => &[0, 1],
-        Format::Bc1 => &[0, 1, 2],
-        Format::Bc3 | Format::Bc7 if source.has_alpha() => &[0, 1, 2, 3],
-        Format::Bc3 | Format::Bc7 => &[0, 1, 2],
-    };
-    // Sources are compared as the encoder sees them (gray → RGB, no alpha → 1); decoders give
-    // BC4 as one channel (R) and BC5 as two (R, G), the others as RGBA.
-    let b = rgba(source);
-    let dc = decoded.channels as usize;
-    if decoded.data.len() != b.len() * dc {
-        return None;
-    }
-    let mut sum = 0.0f64;
-    for (i, src) in b.iter().enumerate() {
-        let d = &decoded.data[i * dc..(i + 1) * dc];
-        for &c in channels {
-            let x = if dc >= 3 { rgba_of(d)[c] } else { d[c] };
-            sum += ((x - src[c]) as f64).powi(2);
-        }
-    }
-    let mse = sum / (b.len() * channels.len()).max(1) as f64;
-    Some(if mse == 0.0 { f64::INFINITY } else { 10.0 * (1.0 / mse).log10() })
-}
-
-/// A normal map as 3-channel RGB: a 2-channel (BC5) map gets z = √(1 − x² − y²) rebuilt.
-fn normal_rgb(img: &Image) -> Image {
-    let c = img.channels as usize;
-    let mut data = Vec::with_capacity(img.data.len() / c * 3);
-    for p in img.data.chunks_exact(c) {
-        if c >= 3 {
-            data.extend_from_slice(&p[..3]);
-        } else {
-            let (x, y) = (p[0] * 2.0 - 1.0, p.get(1).copied().unwrap_or(0.5) * 2.0 - 1.0);
-            let z = (1.0 - x * x - y * y).max(0.0).sqrt();
-            data.extend_from_slice(&[p[0], p.get(1).copied().unwrap_or(0.5), z * 0.5 + 0.5]);
-        }
-    }
-    Image { width: img.width, height: img.height, channels: 3, color_space: img.color_space, data }
+/// Mean angle between the decoded and the source normal map (a two-channel map's z rebuilt).
+fn angular_error(decoded: &Image, source: &Image) -> Option<f64> {
+    metrics::mean_angular_error(&metrics::normal_map_rgb(decoded), &metrics::normal_map_rgb(source))
 }
 
 fn space_name(s: kiln_bake::ColorSpace) -> &'static str {
@@ -524,18 +538,8 @@ fn space_name(s: kiln_bake::ColorSpace) -> &'static str {
 
 /// Generates the atlas (kiln-atlas) and returns the low mesh with its UVs, vertices copied per
 /// atlas vertex (tangents dropped: they belonged to the old UVs and are regenerated).
-fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, CliError> {
+fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, Error> {
     let c = &r.asset.config;
-    let positions: Vec<[f32; 3]> = low.positions.iter().map(|p| p.to_array()).collect();
-    let normals: Option<Vec<[f32; 3]>> =
-        low.normals.as_ref().map(|n| n.iter().map(|v| v.to_array()).collect());
-    let uvs: Option<Vec<[f32; 2]>> = low.uvs.as_ref().map(|n| n.iter().map(|v| v.to_array()).collect());
-    let input = kiln_atlas::AtlasInput {
-        positions: &positions,
-        indices: &low.indices,
-        normals: normals.as_deref(),
-        uvs: uvs.as_deref(),
-    };
     let options = kiln_atlas::AtlasOptions {
         resolution: c.atlas.resolution,
         padding: c.atlas.padding,
@@ -543,24 +547,11 @@ fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, CliError> {
         block_align: c.atlas.block_align,
         ..kiln_atlas::AtlasOptions::default()
     };
-    let atlas = kiln_atlas::generate(&input, &options)
-        .map_err(|e| CliError::Usage(format!("{}: atlas: {e}", r.asset.path(&c.inputs.low).display())))?;
-    let pick = |v: &Vec<glam::Vec3>| atlas.vertices.iter().map(|a| v[a.xref as usize]).collect::<Vec<_>>();
-    let mesh = Mesh {
-        positions: pick(&low.positions),
-        normals: low.normals.as_ref().map(pick),
-        uvs: Some(atlas.vertices.iter().map(|a| glam::Vec2::from_array(a.uv)).collect()),
-        tangents: None,
-        indices: atlas.indices.clone(),
-        ranges: low.ranges.clone(),
-    };
+    let atlas = crate::uv_atlas::generate(low, &options)
+        .map_err(|e| Error::Input(format!("{}: atlas: {e}", r.asset.path(&c.inputs.low).display())))?;
+    let (mesh, _) = crate::uv_atlas::apply(low, &atlas, crate::uv_atlas::UvSet::Replace);
     let size = c.atlas.resolution;
-    let pixels = kiln_atlas::preview::render(&atlas, size);
-    let mut image = Image::new(size, size, 3, kiln_bake::ColorSpace::Srgb, 0.0);
-    for (d, &p) in image.data.iter_mut().zip(&pixels) {
-        *d = p as f32 / 255.0;
-    }
-    let png = encode_png(&image, BitDepth::Eight)?;
+    let png = encode_png8(&crate::uv_atlas::preview(&atlas, size))?;
     let file = r.file_name("atlas", "png");
     r.baked.pictures.insert(
         0,
@@ -590,12 +581,12 @@ fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, CliError> {
 }
 
 /// Encodes the output mesh (glb with its tangents, or OBJ).
-fn encode_mesh(name: &str, mesh: &Mesh) -> Result<Vec<u8>, CliError> {
+fn encode_mesh(name: &str, mesh: &Mesh) -> Result<Vec<u8>, Error> {
     if name.ends_with(".obj") {
-        mesh.validate().map_err(|m| CliError::Usage(format!("{name}: {m}")))?;
+        mesh.validate().map_err(|m| Error::Input(format!("{name}: {m}")))?;
         let mut bytes = Vec::new();
         kiln_bake::io::obj::write_obj(&mut bytes, mesh, None)
-            .map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
+            .map_err(|e| Error::Input(format!("{name}: {e}")))?;
         Ok(bytes)
     } else {
         Ok(kiln_bake::io::gltf::encode_glb(mesh, &MeshExtras::default())?)

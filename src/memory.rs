@@ -13,11 +13,12 @@
 //! and the bake's own buffers at their peak: the ray BVH per triangle, every per-texel buffer
 //! sized for the whole map (whatever the UV coverage), the rasterizer's per-thread tile samples,
 //! and the encoded output files, which are all held in memory before the first one is written.
-//! The per-buffer sizes are those of `kiln_bake::{ao, normal, raster, dilate, ray}` as written.
-//! `cli/tests/memory_limits.rs` measures the peak RSS of real bakes (`wait4` `ru_maxrss`) and
+//! Each baker states its own buffers (`kiln_bake::ao::peak_bytes`, `normal::peak_bytes`,
+//! `raster::peak_bytes`, `mip::peak_bytes`, `Mesh::heap_bytes`); this module adds what the
+//! pipeline itself holds (the meshes, the encoded outputs). `cli/tests/memory_limits.rs` measures the peak RSS of real bakes (`wait4` `ru_maxrss`) and
 //! checks measured ≤ estimate ≤ 4 × measured.
 
-use crate::error::CliError;
+use crate::error::Error;
 use kiln_bake::Mesh;
 use std::path::Path;
 
@@ -28,21 +29,11 @@ pub const FALLBACK_LIMIT: u64 = 4 << 30;
 /// arenas, thread stacks (measured: 5.8 MiB for `kiln info` on a quad, 7 MiB for a 16² AO bake).
 pub const PROCESS_BASE: u64 = 8 << 20;
 
-/// Bytes per triangle of a ray scene ([`kiln_bake::ray::Scene`]) at its peak, with the BVH
-/// builder's temporaries and the loader's transient copies. Measured 410–440 B per triangle beyond
-/// the final mesh on 45k-, 49k- and 180k-triangle meshes with the earlier obvhs-built scene; kiln's
-/// own binned-SAH build and 8-wide BVH peak lower (about 270 B per triangle beyond the mesh), so
-/// the figure stays an upper bound.
-const BVH_BYTES_PER_TRIANGLE: u64 = 480;
-
-/// Bytes per rasterizer sample held per tile and thread (a `TexelSample` with slack).
-const SAMPLE_BYTES: u64 = 96;
-
 /// `--max-memory` as given, or the machine default; parse errors are usage errors.
-pub fn limit(arg: Option<&str>) -> Result<u64, CliError> {
+pub fn limit(arg: Option<&str>) -> Result<u64, Error> {
     match arg {
         Some(s) => parse_size(s)
-            .ok_or_else(|| CliError::Usage(format!("--max-memory: cannot read '{s}' (e.g. 512M, 4G)"))),
+            .ok_or_else(|| Error::Input(format!("--max-memory: cannot read '{s}' (e.g. 512M, 4G)"))),
         None => Ok(default_limit()),
     }
 }
@@ -82,11 +73,11 @@ pub fn parse_size(s: &str) -> Option<u64> {
 }
 
 /// Refuses a bake of `file` whose estimate `need` is over `limit`: one line with both figures.
-pub fn check(file: &Path, what: &str, need: u64, limit: u64) -> Result<(), CliError> {
+pub fn check(file: &Path, what: &str, need: u64, limit: u64) -> Result<(), Error> {
     if need <= limit {
         return Ok(());
     }
-    Err(CliError::file(
+    Err(Error::file(
         file,
         format!(
             "{what} needs about {} of memory, over the limit of {} (--max-memory; the default is 3/4 of the available memory)",
@@ -107,94 +98,51 @@ pub fn human(bytes: u64) -> String {
     }
 }
 
-/// Bytes a loaded mesh holds (its vectors, at their lengths).
-pub fn mesh_bytes(m: &Mesh) -> u64 {
-    let v = m.positions.len() as u64;
-    let per_vertex = 12
-        + m.normals.as_ref().map_or(0, |_| 12)
-        + m.uvs.as_ref().map_or(0, |_| 8)
-        + m.tangents.as_ref().map_or(0, |_| 16);
-    v * per_vertex + m.indices.len() as u64 * 12 + m.ranges.len() as u64 * 64
-}
-
 /// Bytes of one encoded output of `texels × bytes_per_texel` raw bytes: the raw buffer the
 /// encoder fills and the compressed file (at worst a little over the raw size).
 fn encoded(texels: u64, bytes_per_texel: u64) -> u64 {
     2 * texels * bytes_per_texel + 4096
 }
 
-/// The AO baker's own buffers for a `width × height` map of `mesh` with `occluders`: the BVH,
-/// per texel the (index, value) tile results (8 B), the f32 map (4), baked and covered masks (2)
-/// and the dilation seeds with their copy (8), and the rasterizer.
-fn ao_work(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32) -> u64 {
-    let texels = width as u64 * height as u64;
-    let triangles = mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>();
-    triangles * BVH_BYTES_PER_TRIANGLE
-        + texels * (8 + 4 + 2 + 8)
-        + rasterizer(mesh.indices.len() as u64, width, height, 1)
-}
-
-/// The normal baker's own buffers: the copy of the low mesh with tangents, the high face normals
-/// (12 B per triangle) and BVH, per texel the tile results (40 B: index, rgb, miss fraction,
-/// height, counts), the RGB map (12), the miss mask (4), the height map (4 + 1 for its coverage
-/// copy), coverage and its copy (2) and the dilation seeds with their copy (8), and the
-/// rasterizer's samples.
-fn normal_work(low: &Mesh, high: &Mesh, width: u32, height: u32, spp: u32, height_map: bool) -> u64 {
-    let texels = width as u64 * height as u64;
-    let low_copy = mesh_bytes(low) + low.positions.len() as u64 * 16;
-    let per_texel = 40 + 12 + 4 + if height_map { 4 + 1 } else { 0 } + 2 + 8;
-    low_copy
-        + high.indices.len() as u64 * (12 + BVH_BYTES_PER_TRIANGLE)
-        + texels * per_texel
-        + rasterizer(low.indices.len() as u64, width, height, spp)
+fn meshes(mesh: &Mesh, others: &[Mesh]) -> u64 {
+    mesh.heap_bytes() + others.iter().map(Mesh::heap_bytes).sum::<u64>()
 }
 
 /// Peak memory of `kiln ao` baking a `width × height` map of `mesh` with `occluders`, written
 /// with `bits` per channel (32 for EXR).
 pub fn ao_map(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32, bits: u32) -> u64 {
     let texels = width as u64 * height as u64;
-    let meshes = mesh_bytes(mesh) + occluders.iter().map(mesh_bytes).sum::<u64>();
     PROCESS_BASE
-        + meshes
-        + ao_work(mesh, occluders, width, height)
+        + meshes(mesh, occluders)
+        + kiln_bake::ao::peak_bytes(mesh, occluders, width, height)
         + encoded(texels, (bits as u64 / 8).max(1))
 }
 
-/// Peak memory of `kiln ao --per-vertex`: the meshes, the BVH, per vertex the smooth normals
-/// (12 B), the AO values (4) and their colours (16), and the written glb (the mesh and its
-/// colours, ×2 for the encoder's buffers).
+/// Peak memory of `kiln ao --per-vertex`: the meshes, the baker's buffers and the written glb
+/// (the mesh and its colours, ×2 for the encoder's buffers).
 pub fn ao_vertices(mesh: &Mesh, occluders: &[Mesh]) -> u64 {
-    let meshes = mesh_bytes(mesh) + occluders.iter().map(mesh_bytes).sum::<u64>();
-    let triangles = mesh.indices.len() as u64 + occluders.iter().map(|m| m.indices.len() as u64).sum::<u64>();
-    let vertices = mesh.positions.len() as u64;
     PROCESS_BASE
-        + meshes
-        + triangles * BVH_BYTES_PER_TRIANGLE
-        + vertices * (12 + 4 + 16)
-        + 2 * (mesh_bytes(mesh) + vertices * 16)
+        + meshes(mesh, occluders)
+        + kiln_bake::ao::peak_bytes_per_vertex(mesh, occluders)
+        + 2 * (mesh.heap_bytes() + mesh.positions.len() as u64 * 16)
 }
 
-/// Peak memory of `kiln normal`: `low` (with a cage of the same size when `cage`), `high`, a
-/// `width × height` map at `samples_per_texel`, with a height map when `height_map`, a miss mask,
-/// the normal map written with `bits` per channel (32 for EXR); all outputs are encoded before
-/// the first is written.
-#[allow(clippy::too_many_arguments)]
+/// Peak memory of `kiln normal`: `low` (with a cage of the same size when `cage`), `high`, the
+/// bake with `options`, a miss mask, the normal map written with `bits` per channel (32 for
+/// EXR); all outputs are encoded before the first is written.
 pub fn normal_map(
     low: &Mesh,
     high: &Mesh,
     cage: bool,
-    width: u32,
-    height: u32,
-    samples_per_texel: u32,
-    height_map: bool,
+    options: &kiln_bake::normal::NormalBakeOptions,
     bits: u32,
 ) -> u64 {
-    let texels = width as u64 * height as u64;
-    let meshes = mesh_bytes(low) * if cage { 2 } else { 1 } + mesh_bytes(high);
+    let texels = options.width as u64 * options.height as u64;
+    let meshes = low.heap_bytes() * if cage { 2 } else { 1 } + high.heap_bytes();
     let outputs = encoded(texels, 3 * (bits as u64 / 8).max(1))
         + encoded(texels, 1)
-        + if height_map { encoded(texels, 4) } else { 0 };
-    PROCESS_BASE + meshes + normal_work(low, high, width, height, samples_per_texel, height_map) + outputs
+        + if options.height_map { encoded(texels, 4) } else { 0 };
+    PROCESS_BASE + meshes + kiln_bake::normal::peak_bytes(low, high, options) + outputs
 }
 
 /// What `kiln bake` needs to estimate one asset: the meshes as read, and the size of each
@@ -219,52 +167,39 @@ pub struct AssetInputs<'a> {
 /// preview (≤ 4 B per texel) with ×2 slack. The atlas stage is taken as 1 KiB per low triangle
 /// plus 8 B per atlas texel for its packing rasters.
 pub fn asset(config: &crate::config::resolved::AssetConfig, inputs: &AssetInputs) -> u64 {
-    let meshes = 2 * mesh_bytes(inputs.low)
-        + inputs.high.map_or(0, mesh_bytes)
-        + inputs.occluders.iter().map(mesh_bytes).sum::<u64>();
-    let encode_work = |texels: u64| texels * 4 * 16;
+    let meshes = 2 * inputs.low.heap_bytes()
+        + inputs.high.map_or(0, Mesh::heap_bytes)
+        + inputs.occluders.iter().map(Mesh::heap_bytes).sum::<u64>();
     let kept = |texels: u64| 2 * texels * (2 + 4);
     let mut stages = Vec::new();
-    let mut outputs = encoded(0, 0) + mesh_bytes(inputs.low);
+    let mut outputs = encoded(0, 0) + inputs.low.heap_bytes();
     if !config.atlas.use_existing_uvs {
         let r = config.atlas.resolution as u64;
         stages.push(inputs.low.indices.len() as u64 * 1024 + r * r * 8);
     }
     if let Some(ao) = &config.maps.ao {
-        let texels = ao.resolution as u64 * ao.resolution as u64;
-        stages.push(ao_work(inputs.low, inputs.occluders, ao.resolution, ao.resolution));
-        stages.push(encode_work(texels));
+        let (r, texels) = (ao.resolution, ao.resolution as u64 * ao.resolution as u64);
+        stages.push(kiln_bake::ao::peak_bytes(inputs.low, inputs.occluders, r, r));
+        stages.push(kiln_bake::mip::peak_bytes(r, r));
         outputs += kept(texels);
     }
     if let (Some(n), Some(high)) = (&config.maps.normal, inputs.high) {
-        let texels = n.resolution as u64 * n.resolution as u64;
-        let height = config.maps.height.is_some();
-        stages.push(normal_work(inputs.low, high, n.resolution, n.resolution, n.samples_per_texel, height));
-        stages.push(encode_work(texels));
-        outputs += kept(texels) * if height { 2 } else { 1 };
+        let (r, texels) = (n.resolution, n.resolution as u64 * n.resolution as u64);
+        let options = crate::pipeline::normal_options(config);
+        stages.push(kiln_bake::normal::peak_bytes(inputs.low, high, &options));
+        stages.push(kiln_bake::mip::peak_bytes(r, r));
+        outputs += kept(texels) * if options.height_map { 2 } else { 1 };
     }
     for &(w, h) in &inputs.textures {
-        let texels = w as u64 * h as u64;
-        stages.push(encode_work(texels));
-        outputs += kept(texels);
+        stages.push(kiln_bake::mip::peak_bytes(w, h));
+        outputs += kept(w as u64 * h as u64);
     }
     PROCESS_BASE + meshes + stages.into_iter().max().unwrap_or(0) + outputs
 }
 
-/// The rasterizer of a `width × height` map over `triangles` low triangles: the prepared
-/// triangles (128 B each, with their bin entries), the tile bins, and the samples of one tile
-/// (`TILE² × spp`) per thread.
-fn rasterizer(triangles: u64, width: u32, height: u32, samples_per_texel: u32) -> u64 {
-    let tile = kiln_bake::raster::TILE as u64;
-    let threads = rayon::current_num_threads() as u64;
-    let per_tile = tile * tile * samples_per_texel.max(1) as u64 * SAMPLE_BYTES;
-    let tiles = (width as u64).div_ceil(tile) * (height as u64).div_ceil(tile);
-    triangles * 128 + tiles * 32 + threads * per_tile
-}
-
 /// Width and height of an image file without decoding it when it is a PNG (the IHDR chunk);
 /// other formats are decoded once.
-pub fn image_size(path: &Path) -> Result<(u32, u32), CliError> {
+pub fn image_size(path: &Path) -> Result<(u32, u32), Error> {
     use std::io::Read;
     let mut head = [0u8; 24];
     let is_png = std::fs::File::open(path)

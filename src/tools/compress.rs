@@ -1,0 +1,232 @@
+//! `kiln compress`: block-compress an image (optionally its whole mip chain) into a DDS or KTX2
+//! file, and measure level 0 against the source.
+//!
+//! Colour space: BC1/BC3/BC7 default to sRGB (the albedo case) unless the PNG declares linear
+//! gamma or `linear` is asked; BC4/BC5 are data formats and always linear. The encoders minimise
+//! error in the stored encoding (sRGB-encoded values for `_SRGB` formats). 8-bit inputs run the
+//! 8-bit mip chain (the float chain's bytes, without its float copies).
+
+use super::extension;
+use crate::error::Error;
+use kiln_bake::bc::{self, EncodeOptions, Quality};
+use kiln_bake::image::{ColorSpace, Image};
+use kiln_bake::io::image::Pixels;
+use kiln_bake::metrics;
+use kiln_bake::mip::MipOptions;
+use kiln_bake::texture::{Texture, TextureFormat};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// What to compress.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// The source image (.png, .jpg, .exr).
+    pub input: PathBuf,
+    /// The output texture (.dds or .ktx2).
+    pub output: PathBuf,
+    /// A block format.
+    pub format: TextureFormat,
+    /// Encoder effort.
+    pub quality: Quality,
+    /// Treat the colour channels as sRGB.
+    pub srgb: bool,
+    /// Treat the colour channels as linear data.
+    pub linear: bool,
+    /// BC1: texels with alpha below this (0–1) become transparent.
+    pub alpha_cutoff: Option<f32>,
+    /// Generate the mip chain with `mip` and compress every level.
+    pub mips: bool,
+    /// Mip-chain options (`normal_map` also makes BC5 report the angular error).
+    pub mip: MipOptions,
+    /// Chart coverage mask for the mip chain (see [`super::mips::load_mask`]).
+    pub coverage_mask: Option<PathBuf>,
+}
+
+/// The `--report` JSON and the figures of the summary line.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The source.
+    pub input: String,
+    /// The texture written.
+    pub output: String,
+    /// Block format.
+    pub format: String,
+    /// Whether the format is an sRGB one.
+    pub srgb: bool,
+    /// Encoder effort.
+    pub quality: String,
+    /// Level 0 width.
+    pub width: u32,
+    /// Level 0 height.
+    pub height: u32,
+    /// Levels stored.
+    pub levels: usize,
+    /// Bytes of block data.
+    pub bytes: usize,
+    /// Encoders only (no file IO, no mips).
+    pub encode_seconds: f64,
+    /// Texels of every level over `encode_seconds`, millions.
+    pub megapixels_per_second: f64,
+    /// Headline PSNR of level 0 (BC1/BC3/BC7: R,G,B pooled; BC4: R; BC5: R,G), dB.
+    pub psnr: Option<f64>,
+    /// Per-channel PSNR of level 0, dB (`null` = lossless).
+    pub psnr_channels: BTreeMap<String, Option<f64>>,
+    /// BC5 with `normal_map`: angle between source and decoded normal (z rebuilt), degrees.
+    pub normal_error_mean_deg: Option<f64>,
+    /// BC5 with `normal_map`: the largest such angle, degrees.
+    pub normal_error_max_deg: Option<f64>,
+}
+
+/// PSNR of 8-bit codes; `None` when lossless.
+fn psnr8(mse: f64) -> Option<f64> {
+    Some(metrics::psnr_of_mse(mse, 255.0)).filter(|p| p.is_finite())
+}
+
+/// Checks the request, compresses and writes the texture.
+pub fn run(req: &Request) -> Result<Report, Error> {
+    let format = req.format;
+    if !format.is_block_compressed() {
+        return Err(Error::Input(format!("--format {format}: use bc1, bc3, bc4, bc5 or bc7")));
+    }
+    let ext = extension(&req.output);
+    if ext != "dds" && ext != "ktx2" {
+        return Err(Error::file(&req.output, "output must end in .dds or .ktx2"));
+    }
+    let normal_map = req.mip.normal_map;
+    let data_format = matches!(format, TextureFormat::Bc4 | TextureFormat::Bc5);
+    if req.srgb && (data_format || normal_map) {
+        return Err(Error::Input(format!(
+            "--srgb: {format}{} stores linear data",
+            if normal_map { " with --normal-map" } else { "" }
+        )));
+    }
+    let alpha_cutoff = match req.alpha_cutoff {
+        None => None,
+        Some(_) if format != TextureFormat::Bc1 => {
+            return Err(Error::Input("--alpha-cutoff applies to bc1 only".into()));
+        }
+        Some(t) if (0.0..=1.0).contains(&t) => Some((t * 255.0).round() as u8),
+        Some(t) => return Err(Error::Input(format!("--alpha-cutoff {t}: must be in [0, 1]"))),
+    };
+
+    // One decode: the reader only labels the data with a colour space, chosen from what the
+    // file declares.
+    let (mut pixels, info) = kiln_bake::io::image::read_pixels(&req.input, ColorSpace::Linear)?;
+    let space = if data_format || normal_map || req.linear {
+        ColorSpace::Linear
+    } else if req.srgb {
+        ColorSpace::Srgb
+    } else {
+        info.declared_space.filter(|_| info.format == "png").unwrap_or(if info.format == "exr" {
+            ColorSpace::Linear
+        } else {
+            ColorSpace::Srgb
+        })
+    };
+    let space = if info.format == "exr" { ColorSpace::Linear } else { space };
+    pixels.set_color_space(space);
+    let (width, height, _) = pixels.dims();
+    let mask = match (&req.coverage_mask, req.mips) {
+        (Some(path), true) => Some(super::mips::load_mask(path, width, height)?),
+        _ => None,
+    };
+    // Every level as RGBA8 (what the encoders take), with its size.
+    let (rgba, dims): (Vec<Vec<u8>>, Vec<(u32, u32)>) = match pixels {
+        Pixels::Eight(image) => {
+            let levels = if req.mips {
+                kiln_bake::mip::generate_mips8(image, &req.mip, mask.as_ref())
+                    .map_err(|e| Error::file(&req.input, e))?
+                    .levels
+            } else {
+                vec![image]
+            };
+            levels.iter().map(|l| (bc::rgba8_from_image8(l), (l.width, l.height))).unzip()
+        }
+        Pixels::Float(image) => {
+            if let Some(k) = image.data.iter().position(|v| !v.is_finite()) {
+                let t = k / image.channels as usize;
+                return Err(Error::file(
+                    &req.input,
+                    format!(
+                        "non-finite value (NaN or infinity) at texel ({}, {})",
+                        t % image.width as usize,
+                        t / image.width as usize
+                    ),
+                ));
+            }
+            let levels: Vec<Image> = if req.mips {
+                kiln_bake::mip::generate_mips_owned(image, &req.mip, mask.as_ref())
+                    .map_err(|e| Error::file(&req.input, e))?
+                    .levels
+            } else {
+                vec![image]
+            };
+            let rgba = levels
+                .iter()
+                .map(bc::rgba8_from_image)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| Error::file(&req.input, e))?;
+            (rgba, levels.iter().map(|l| (l.width, l.height)).collect())
+        }
+    };
+
+    let opts = EncodeOptions { quality: req.quality, alpha_cutoff };
+    let start = std::time::Instant::now();
+    let mut blocks = Vec::with_capacity(rgba.len());
+    for (&(w, h), px) in dims.iter().zip(&rgba) {
+        blocks.push(bc::encode(format, px, w, h, opts)?);
+    }
+    let encode_seconds = start.elapsed().as_secs_f64();
+    let (w, h) = dims[0];
+    let srgb = space == ColorSpace::Srgb && format.has_srgb();
+    let tex = Texture { format, srgb, width: w, height: h, levels: blocks };
+    tex.write(&req.output)?;
+
+    let decoded = bc::decode(format, &tex.levels[0], w, h)?;
+    Ok(measure(req, &tex, &rgba[0], &decoded, encode_seconds))
+}
+
+fn measure(req: &Request, tex: &Texture, src: &[u8], dec: &[u8], secs: f64) -> Report {
+    let mse = metrics::mse_rgba8(src, dec);
+    let names = match tex.format {
+        TextureFormat::Bc4 => "r",
+        TextureFormat::Bc5 => "rg",
+        TextureFormat::Bc1 => "rgb",
+        _ => "rgba",
+    };
+    // The headline pools R, G, B for the colour formats (alpha is reported on its own).
+    let head = &metrics::stored_channels(tex.format, false);
+    let headline = head.iter().map(|&c| mse[c]).sum::<f64>() / head.len() as f64;
+    let psnr_channels =
+        names.chars().enumerate().map(|(c, name)| (name.to_string(), psnr8(mse[c]))).collect();
+    let (mean_deg, max_deg) = if tex.format == TextureFormat::Bc5 && req.mip.normal_map {
+        let (mean, max) = metrics::rg8_normal_error(src, dec);
+        (Some(mean), Some(max))
+    } else {
+        (None, None)
+    };
+    let texels: f64 = (0..tex.levels.len())
+        .map(|i| {
+            let (w, h) = tex.level_dims(i);
+            w as f64 * h as f64
+        })
+        .sum();
+    Report {
+        input: req.input.display().to_string(),
+        output: req.output.display().to_string(),
+        format: tex.format.name().to_string(),
+        srgb: tex.srgb,
+        quality: req.quality.name().to_string(),
+        width: tex.width,
+        height: tex.height,
+        levels: tex.levels.len(),
+        bytes: tex.levels.iter().map(Vec::len).sum(),
+        encode_seconds: secs,
+        megapixels_per_second: if secs > 0.0 { texels / secs / 1e6 } else { 0.0 },
+        psnr: psnr8(headline),
+        psnr_channels,
+        normal_error_mean_deg: mean_deg,
+        normal_error_max_deg: max_deg,
+    }
+}
