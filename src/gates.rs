@@ -259,3 +259,101 @@ pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> V
     }
     rows.rows
 }
+
+/// One row of `kiln check`: a gate result and the file it is about (a config, or a report).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CheckedRow {
+    /// The config (or report) file the row belongs to.
+    pub file: String,
+    /// The gate's outcome.
+    #[serde(flatten)]
+    pub result: GateResult,
+}
+
+/// The outcome of `kiln check`: every row, and how many failed.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    /// Every gate row, in order.
+    pub rows: Vec<CheckedRow>,
+    /// Rows that failed.
+    pub failed: usize,
+}
+
+impl Checked {
+    fn new(rows: Vec<CheckedRow>) -> Checked {
+        let failed = rows.iter().filter(|r| !r.result.passed).count();
+        Checked { rows, failed }
+    }
+
+    /// Rows that passed.
+    pub fn passed(&self) -> usize {
+        self.rows.len() - self.failed
+    }
+}
+
+/// Reads an asset report (`report.json`).
+pub fn read_report(path: &Path) -> Result<AssetReport, crate::Error> {
+    let bytes = kiln_bake::io::read_file(path)?;
+    serde_json::from_slice(&bytes)
+        .map_err(|e| crate::Error::file(path, format!("not a kiln asset report: {e}")))
+}
+
+/// The gates recorded in the report at `path` (with `overrides`, `--gate NAME=VALUE`) checked
+/// against its figures alone.
+pub fn check_report(path: &Path, overrides: &[String]) -> Result<Checked, crate::Error> {
+    let report = read_report(path)?;
+    let base = report.gate_config.clone().ok_or_else(|| {
+        crate::Error::file(path, "this report records no gate config (was it written by `kiln bake`?)")
+    })?;
+    let gates = crate::config::override_gates(base, overrides, path)?;
+    let file = path.display().to_string();
+    let rows = evaluate_report(&gates, &report).into_iter().map(|r| CheckedRow { file: file.clone(), result: r });
+    Ok(Checked::new(rows.collect()))
+}
+
+/// Every gate of the assets named by `inputs` (configs, or folders searched for them), baked
+/// into their output folders (or `out/<name>/`), with `overrides` over their `[gates]`. Outputs
+/// older than their inputs fail `outputs.up_to_date`, so CI never gates on a stale bake; an
+/// asset that was never baked is an error.
+pub fn check_assets(
+    inputs: &[std::path::PathBuf],
+    out: Option<&Path>,
+    overrides: &[String],
+) -> Result<Checked, crate::Error> {
+    use crate::config::{find_assets, load_asset};
+    let mut rows = Vec::new();
+    for file in find_assets(inputs)? {
+        let asset = load_asset(&file, overrides)?;
+        let out_dir = asset.out_dir(out);
+        let report_path = out_dir.join(crate::report::REPORT_FILE);
+        if !report_path.is_file() {
+            return Err(crate::Error::file(
+                &asset.file,
+                format!("not baked: {} does not exist (run `kiln bake` first)", report_path.display()),
+            ));
+        }
+        let report = read_report(&report_path)?;
+        let shown = asset.file.display().to_string();
+        // Freshness against the config as written: `--gate` overrides change what is checked,
+        // not what was baked.
+        let hash = if overrides.is_empty() {
+            crate::incremental::input_hash(&asset)?
+        } else {
+            crate::incremental::input_hash(&load_asset(&file, &[])?)?
+        };
+        let fresh = crate::incremental::is_up_to_date(&out_dir, &hash);
+        let stale = GateResult {
+            asset: asset.config.name.clone(),
+            gate: "outputs.up_to_date".into(),
+            subject: out_dir.display().to_string(),
+            value: if fresh { "current".into() } else { "stale or modified".into() },
+            limit: "baked from the current inputs".into(),
+            passed: fresh,
+        };
+        rows.push(CheckedRow { file: shown.clone(), result: stale });
+        for r in evaluate_all(&asset, &report, &out_dir) {
+            rows.push(CheckedRow { file: shown.clone(), result: r });
+        }
+    }
+    Ok(Checked::new(rows))
+}

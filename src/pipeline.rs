@@ -18,6 +18,7 @@ use kiln_bake::io::image::{encode_png, encode_png8, BitDepth, Pixels};
 use kiln_bake::io::mesh::{load_mesh, MeshExtras};
 use kiln_bake::mesh::Mesh;
 use kiln_bake::metrics;
+use kiln_bake::mip::Coverage;
 use kiln_bake::texture::{Texture, TextureFormat};
 use kiln_bake::{Image, Image8};
 use std::path::Path;
@@ -145,16 +146,17 @@ impl Run<'_> {
     }
 
     /// Mips → compress → container bytes for one map or texture; adds the file, a picture per
-    /// level and returns the figures. `coverage` (channel 0 ≥ 0.5 inside a chart) turns on the
+    /// level and returns the figures. `coverage` (the baker's covered texels) turns on the
     /// atlas-aware re-dilation of every level.
     fn encode(
         &mut self,
         name: &str,
         image: &Image,
         enc: &Encode,
-        coverage: Option<&Image>,
+        coverage: Option<&[bool]>,
         normal: bool,
     ) -> Result<TextureOutput, Error> {
+        let coverage = coverage.map(|inside| Coverage { width: image.width, height: image.height, inside });
         let t = Instant::now();
         let chain = kiln_bake::mip::generate_mips(image, &enc.mips, coverage)
             .map_err(|e| self.failed(name, "mips", e))?;
@@ -366,10 +368,9 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
             let res = ao.resolution;
             let baked = kiln_bake::ao::bake_ao_map(&low, &occ, res, res, &settings, &|_| {})
                 .map_err(|e| Error::Input(format!("{}: maps.ao: {e}", asset.file.display())))?;
-            let coverage = mask_image(&baked.baked, res, res);
             let mut report = r.map_report("ao", &baked.image, &baked.baked, baked.timings.bake_seconds())?;
             report.rays = Some(baked.rays);
-            report.texture = Some(r.encode("ao", &baked.image, &ao.encode, Some(&coverage), false)?);
+            report.texture = Some(r.encode("ao", &baked.image, &ao.encode, Some(&baked.baked), false)?);
             r.baked.report.maps.push(report);
             Ok(())
         })?;
@@ -468,7 +469,6 @@ fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) 
         Error::Input(format!("{}: {key}: {e}", r.asset.file.display()))
     })?;
     let s = &baked.stats;
-    let coverage = mask_image(&baked.coverage, opts.width, opts.height);
     let window = baked.height_window();
     let describe = |report: &mut MapReport| {
         report.miss_percent = Some(s.miss_percent);
@@ -482,7 +482,7 @@ fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) 
     if let Some(n) = &c.maps.normal {
         let mut report = r.map_report("normal", &baked.normal, &baked.coverage, s.bake_seconds)?;
         describe(&mut report);
-        report.texture = Some(r.encode("normal", &baked.normal, &n.encode, Some(&coverage), true)?);
+        report.texture = Some(r.encode("normal", &baked.normal, &n.encode, Some(&baked.coverage), true)?);
         r.baked.report.maps.push(report);
     }
     if let (Some(h), Some(image)) = (&c.maps.height, baked.encoded_height()) {
@@ -490,16 +490,10 @@ fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) 
         let mut report = r.map_report("height", &image, &baked.coverage, s.bake_seconds)?;
         describe(&mut report);
         report.height_window = Some(window as f64);
-        report.texture = Some(r.encode("height", &image, &h.encode, Some(&coverage), false)?);
+        report.texture = Some(r.encode("height", &image, &h.encode, Some(&baked.coverage), false)?);
         r.baked.report.maps.push(report);
     }
     Ok(())
-}
-
-/// A chart mask as a one-channel image (1 inside a chart), what the mip chain re-dilates by.
-fn mask_image(baked: &[bool], width: u32, height: u32) -> Image {
-    let data = baked.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
-    Image { width, height, channels: 1, color_space: kiln_bake::ColorSpace::Linear, data }
 }
 
 fn texture_format(f: Format) -> TextureFormat {

@@ -2,7 +2,7 @@
 //! re-dilated at each level, so the background never bleeds into the charts.
 
 use kiln_bake::image::{ColorSpace, Image};
-use kiln_bake::mip::{generate_mips, MipFilter, MipOptions};
+use kiln_bake::mip::{generate_mips, Coverage, MipFilter, MipOptions};
 
 /// Two charts (a disc and a rectangle) of constant colours on a magenta background, with the mask.
 fn atlas(w: u32, h: u32) -> (Image, Image, impl Fn(u32, u32) -> Option<[f32; 3]>) {
@@ -54,9 +54,11 @@ fn worst_bleed(levels: &[Image], w0: u32, chart: &impl Fn(u32, u32) -> Option<[f
 #[test]
 fn background_never_bleeds_into_charts() {
     let (img, mask, chart) = atlas(256, 256);
+    let inside = Coverage::threshold(&mask);
+    let coverage = Coverage { width: 256, height: 256, inside: &inside };
     for filter in MipFilter::ALL {
         let opts = MipOptions { filter, ..MipOptions::default() };
-        let masked = generate_mips(&img, &opts, Some(&mask)).unwrap();
+        let masked = generate_mips(&img, &opts, Some(coverage)).unwrap();
         let plain = generate_mips(&img, &opts, None).unwrap();
         let levels = &masked.levels[..7]; // down to 4×4, where charts still own texels
         let with_mask = worst_bleed(levels, 256, &chart);
@@ -74,6 +76,7 @@ fn background_never_bleeds_into_charts() {
 #[test]
 fn mask_size_must_match() {
     let (img, _, _) = atlas(64, 64);
-    let wrong = Image::new(32, 32, 1, ColorSpace::Linear, 1.0);
-    assert!(generate_mips(&img, &MipOptions::default(), Some(&wrong)).is_err());
+    let wrong = vec![true; 32 * 32];
+    let coverage = Coverage { width: 32, height: 32, inside: &wrong };
+    assert!(generate_mips(&img, &MipOptions::default(), Some(coverage)).is_err());
 }

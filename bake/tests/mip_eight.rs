@@ -2,8 +2,8 @@
 //! identical stats for the same texels, on random images of every shape and option the 8-bit
 //! path covers (and those it hands to the float chain), and byte-identical on any thread count.
 
-use kiln_bake::image::{ColorSpace, Image, Image8};
-use kiln_bake::mip::{generate_mips, generate_mips8, AlphaMode, MipFilter, MipOptions, WrapMode};
+use kiln_bake::image::{ColorSpace, Image8};
+use kiln_bake::mip::{generate_mips, generate_mips8, AlphaMode, Coverage, MipFilter, MipOptions, WrapMode};
 
 /// A deterministic random 8-bit image; alpha (2 and 4 channels) is 0 on ~40 % of the texels and
 /// 255 on ~30 %, so the transparent-texel paths and the coverage tie groups are exercised.
@@ -33,7 +33,7 @@ fn random_image(w: u32, h: u32, c: u32, space: ColorSpace, seed: u64) -> Image8 
 }
 
 /// Asserts that the 8-bit chain is the float chain quantised, level by level, and the same stats.
-fn assert_same(img: &Image8, options: &MipOptions, mask: Option<&Image>, what: &str) {
+fn assert_same(img: &Image8, options: &MipOptions, mask: Option<Coverage>, what: &str) {
     let float = generate_mips(&img.to_float(), options, mask).unwrap();
     let eight = generate_mips8(img.clone(), options, mask).unwrap();
     assert_eq!(float.levels.len(), eight.levels.len(), "{what}: level count");
@@ -108,16 +108,16 @@ fn options_handed_to_the_float_chain_give_its_bytes() {
         assert_same(&img, &normal, None, &format!("normal map x{c}"));
     }
     let img = random_image(45, 31, 4, ColorSpace::Srgb, 3);
-    let mut mask = Image::new(45, 31, 1, ColorSpace::Linear, 0.0);
+    let mut inside = vec![false; 45 * 31];
     for y in 5..20 {
         for x in 3..30 {
-            mask.texel_mut(x, y)[0] = 1.0;
+            inside[y * 45 + x] = true;
         }
     }
     assert_same(
         &img,
         &MipOptions { filter: MipFilter::Lanczos, ..MipOptions::default() },
-        Some(&mask),
+        Some(Coverage { width: 45, height: 31, inside: &inside }),
         "mask",
     );
 }

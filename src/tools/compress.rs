@@ -12,7 +12,7 @@ use kiln_bake::bc::{self, EncodeOptions, Quality};
 use kiln_bake::image::{ColorSpace, Image};
 use kiln_bake::io::image::Pixels;
 use kiln_bake::metrics;
-use kiln_bake::mip::MipOptions;
+use kiln_bake::mip::{Coverage, MipOptions};
 use kiln_bake::texture::{Texture, TextureFormat};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -127,15 +127,16 @@ pub fn run(req: &Request) -> Result<Report, Error> {
     let space = if info.format == "exr" { ColorSpace::Linear } else { space };
     pixels.set_color_space(space);
     let (width, height, _) = pixels.dims();
-    let mask = match (&req.coverage_mask, req.mips) {
+    let inside = match (&req.coverage_mask, req.mips) {
         (Some(path), true) => Some(super::mips::load_mask(path, width, height)?),
         _ => None,
     };
+    let mask = inside.as_deref().map(|inside| Coverage { width, height, inside });
     // Every level as RGBA8 (what the encoders take), with its size.
     let (rgba, dims): (Vec<Vec<u8>>, Vec<(u32, u32)>) = match pixels {
         Pixels::Eight(image) => {
             let levels = if req.mips {
-                kiln_bake::mip::generate_mips8(image, &req.mip, mask.as_ref())
+                kiln_bake::mip::generate_mips8(image, &req.mip, mask)
                     .map_err(|e| Error::file(&req.input, e))?
                     .levels
             } else {
@@ -156,7 +157,7 @@ pub fn run(req: &Request) -> Result<Report, Error> {
                 ));
             }
             let levels: Vec<Image> = if req.mips {
-                kiln_bake::mip::generate_mips_owned(image, &req.mip, mask.as_ref())
+                kiln_bake::mip::generate_mips_owned(image, &req.mip, mask)
                     .map_err(|e| Error::file(&req.input, e))?
                     .levels
             } else {

@@ -6,13 +6,14 @@
 //! the float chain would give, without its float copies); 16-bit PNG and EXR the float chain.
 
 use crate::error::Error;
-use kiln_bake::image::{ColorSpace, Image};
+use kiln_bake::image::ColorSpace;
 use kiln_bake::io::image::{
     encode_png, encode_png8, read_image, read_pixels, BitDepth, ImageFileInfo, Pixels,
 };
 use kiln_bake::mip::{
     generate_mips8, generate_mips_owned, MipChain, MipChain8, MipLevelStats, MipOptions, WrapMode,
 };
+use kiln_bake::mip::Coverage;
 use kiln_bake::texture::{Texture, TextureFormat};
 use std::path::{Path, PathBuf};
 
@@ -91,8 +92,9 @@ pub fn choose_space(srgb: bool, linear: bool, normal_map: bool, info: &ImageFile
     }
 }
 
-/// Reads a coverage mask, checking it against the image size.
-pub fn load_mask(path: &Path, width: u32, height: u32) -> Result<Image, Error> {
+/// Reads a coverage mask image (white = inside a chart), checking it against the image size,
+/// as the flags [`Coverage::threshold`] gives.
+pub fn load_mask(path: &Path, width: u32, height: u32) -> Result<Vec<bool>, Error> {
     let (mask, _) = read_image(path, ColorSpace::Linear)?;
     if (mask.width, mask.height) != (width, height) {
         return Err(Error::file(
@@ -100,7 +102,7 @@ pub fn load_mask(path: &Path, width: u32, height: u32) -> Result<Image, Error> {
             format!("coverage mask is {}x{}, the image is {width}x{height}", mask.width, mask.height),
         ));
     }
-    Ok(mask)
+    Ok(Coverage::threshold(&mask))
 }
 
 /// The uncompressed texture format for a chain of `channels`-channel levels in `space` written
@@ -162,15 +164,16 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
     let space = if info.format == "exr" { ColorSpace::Linear } else { space };
     pixels.set_color_space(space);
     let (width, height, channels) = pixels.dims();
-    let mask = req.coverage_mask.as_deref().map(|p| load_mask(p, width, height)).transpose()?;
+    let inside = req.coverage_mask.as_deref().map(|p| load_mask(p, width, height)).transpose()?;
+    let mask = inside.as_deref().map(|inside| Coverage { width, height, inside });
     let bad = |e| match e {
         kiln_bake::Error::Invalid(m) => Error::file(&req.image, m),
         other => Error::Bake(other),
     };
     let chain = match pixels {
-        Pixels::Eight(image) => Chain::Eight(generate_mips8(image, options, mask.as_ref()).map_err(bad)?),
+        Pixels::Eight(image) => Chain::Eight(generate_mips8(image, options, mask).map_err(bad)?),
         Pixels::Float(image) => {
-            Chain::Float(generate_mips_owned(image, options, mask.as_ref()).map_err(bad)?)
+            Chain::Float(generate_mips_owned(image, options, mask).map_err(bad)?)
         }
     };
     let levels = chain.stats().len();

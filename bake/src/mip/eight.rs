@@ -47,7 +47,7 @@ pub struct MipChain8 {
 pub fn generate_mips8(
     image: Image8,
     options: &MipOptions,
-    coverage_mask: Option<&Image>,
+    coverage_mask: Option<super::Coverage>,
 ) -> Result<MipChain8> {
     options.validate(image.channels, image.color_space)?;
     let (w0, h0, c) = (image.width, image.height, image.channels as usize);

@@ -218,9 +218,28 @@ enum Layout {
     Normal { input_channels: u32 },
 }
 
-/// Builds the mip chain of `image`. `coverage_mask` (same size as the image; channel 0 ≥ 0.5
-/// means inside a chart) turns on per-level re-dilation of the texels outside the charts.
-pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<&Image>) -> Result<MipChain> {
+/// A chart coverage mask lent to a mip chain: `inside[y * width + x]` is true for texels inside
+/// a chart (an atlas bake's covered texels). The chain carries it down the levels.
+#[derive(Debug, Clone, Copy)]
+pub struct Coverage<'a> {
+    /// Width in texels (the image's).
+    pub width: u32,
+    /// Height in texels (the image's).
+    pub height: u32,
+    /// One flag per texel, row-major.
+    pub inside: &'a [bool],
+}
+
+impl Coverage<'_> {
+    /// The flags of a mask image (from a file): inside where channel 0 is at least 0.5.
+    pub fn threshold(image: &Image) -> Vec<bool> {
+        let c = (image.channels as usize).max(1);
+        image.data.chunks_exact(c).map(|t| t[0] >= 0.5).collect()
+    }
+}
+
+/// Builds the mip chain of `image`. `coverage_mask` (same size as the image) turns on per-level re-dilation of the texels outside the charts.
+pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<Coverage>) -> Result<MipChain> {
     generate(Level0::Borrowed(image), options, coverage_mask)
 }
 
@@ -229,7 +248,7 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
 pub fn generate_mips_owned(
     image: Image,
     options: &MipOptions,
-    coverage_mask: Option<&Image>,
+    coverage_mask: Option<Coverage>,
 ) -> Result<MipChain> {
     generate(Level0::Owned(image), options, coverage_mask)
 }
@@ -257,24 +276,23 @@ impl Level0<'_> {
     }
 }
 
-fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) -> Result<MipChain> {
+fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<Coverage>) -> Result<MipChain> {
     let image = input.get();
     options.validate(image.channels, image.color_space)?;
     let (w0, h0, c_in) = (image.width, image.height, image.channels);
     if w0 == 0 || h0 == 0 || image.data.len() != w0 as usize * h0 as usize * c_in as usize {
         return Err(Error::Invalid(format!("image data does not match its size {w0}x{h0}x{c_in}")));
     }
-    let mask0: Option<Vec<bool>> = match coverage_mask {
+    let mask0: Option<&[bool]> = match coverage_mask {
         None => None,
         Some(m) => {
-            if m.width != w0 || m.height != h0 {
+            if m.width != w0 || m.height != h0 || m.inside.len() != w0 as usize * h0 as usize {
                 return Err(Error::Invalid(format!(
                     "coverage mask is {}x{}, the image is {w0}x{h0}",
                     m.width, m.height
                 )));
             }
-            let c = m.channels as usize;
-            Some(m.data.chunks_exact(c).map(|t| t[0] >= 0.5).collect())
+            Some(m.inside)
         }
     };
     let layout = if options.normal_map {
@@ -295,7 +313,7 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) 
     // a whole decoded copy of level 0 (the largest buffer of the chain).
     let stream = matches!(layout, Layout::Color { .. }) && mask0.is_none();
     let (mut work, wc) = if stream { (Vec::new(), c_in as usize) } else { to_working(image, layout) };
-    let mut mask = mask0;
+    let mut mask: Option<std::borrow::Cow<[bool]>> = mask0.map(std::borrow::Cow::Borrowed);
     let mut levels = Vec::with_capacity(count as usize);
     let mut stats = Vec::with_capacity(count as usize);
 
@@ -346,7 +364,7 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) 
             let next_mask = downsample_mask(m, w, h, nw, nh);
             // The next level's taps reach this far (in its texels) from an inside texel.
             next = redilate(next, nw, nh, wc, &next_mask, dilation_radius(options.filter, nw, nh));
-            mask = Some(next_mask);
+            mask = Some(std::borrow::Cow::Owned(next_mask));
         }
         let (mut out, mean_len) = match layout {
             Layout::Normal { .. } => {

@@ -35,82 +35,27 @@ pub struct Args {
     pub json: bool,
 }
 
-/// One printed row: the gate result and the file it is about.
-#[derive(serde::Serialize)]
-struct Row {
-    file: String,
-    #[serde(flatten)]
-    result: GateResult,
-}
-
 /// Runs `kiln check`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    let mut rows = Vec::new();
-    if let Some(path) = &args.report {
-        let report = read_report(path)?;
-        let base = report.gate_config.clone().ok_or_else(|| {
-            CliError::file(path, "this report records no gate config (was it written by `kiln bake`?)")
-        })?;
-        let gates = config::override_gates(base, &args.gates, path)?;
-        for r in gates::evaluate_report(&gates, &report) {
-            rows.push(Row { file: path.display().to_string(), result: r });
-        }
-    } else {
-        for file in find_assets(&args.inputs)? {
-            let asset = load_asset(&file, &args.gates)?;
-            let out_dir = asset.out_dir(args.out.as_deref());
-            let report_path = out_dir.join(REPORT_FILE);
-            if !report_path.is_file() {
-                return Err(CliError::file(
-                    &asset.file,
-                    format!("not baked: {} does not exist (run `kiln bake` first)", report_path.display()),
-                ));
-            }
-            let report = read_report(&report_path)?;
-            let shown = asset.file.display().to_string();
-            // Freshness against the config as written: `--gate` overrides change what is
-            // checked, not what was baked.
-            let hash = if args.gates.is_empty() {
-                incremental::input_hash(&asset)?
-            } else {
-                incremental::input_hash(&load_asset(&file, &[])?)?
-            };
-            let fresh = incremental::is_up_to_date(&out_dir, &hash);
-            let stale = GateResult {
-                asset: asset.config.name.clone(),
-                gate: "outputs.up_to_date".into(),
-                subject: out_dir.display().to_string(),
-                value: if fresh { "current".into() } else { "stale or modified".into() },
-                limit: "baked from the current inputs".into(),
-                passed: fresh,
-            };
-            rows.push(Row { file: shown.clone(), result: stale });
-            for r in gates::evaluate_all(&asset, &report, &out_dir) {
-                rows.push(Row { file: shown.clone(), result: r });
-            }
-        }
-    }
-    let failed = rows.iter().filter(|r| !r.result.passed).count();
+    let checked = match &args.report {
+        Some(path) => gates::check_report(path, &args.gates)?,
+        None => gates::check_assets(&args.inputs, args.out.as_deref(), &args.gates)?,
+    };
     if args.json {
-        let text = serde_json::to_string_pretty(&rows).map_err(|e| CliError::Usage(e.to_string()))?;
+        let text = serde_json::to_string_pretty(&checked.rows).map_err(|e| CliError::Usage(e.to_string()))?;
         println!("{text}");
     } else {
-        print_table(&rows);
-        println!("kiln check: {} gate(s) passed, {failed} failed", rows.len() - failed);
+        print_table(&checked.rows);
+        println!("kiln check: {} gate(s) passed, {} failed", checked.passed(), checked.failed);
     }
-    if failed > 0 {
+    if checked.failed > 0 {
         Err(CliError::CheckFailed)
     } else {
         Ok(())
     }
 }
 
-fn read_report(path: &std::path::Path) -> Result<AssetReport, CliError> {
-    let bytes = kiln_bake::io::read_file(path)?;
-    serde_json::from_slice(&bytes).map_err(|e| CliError::file(path, format!("not a kiln asset report: {e}")))
-}
-
-fn print_table(rows: &[Row]) {
+fn print_table(rows: &[CheckedRow]) {
     let header = ["asset", "gate", "subject", "value", "limit", "result"];
     let cells: Vec<[String; 6]> = rows
         .iter()
