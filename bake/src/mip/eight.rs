@@ -29,7 +29,7 @@ use super::{
     TRANSPARENT,
 };
 use crate::error::{Error, Result};
-use crate::image::{ColorSpace, Image, Image8};
+use crate::image::{ColorSpace, Image8};
 use crate::io::image::quantize;
 
 /// A mip chain of 8-bit levels ([`generate_mips8`]).
