@@ -1,17 +1,12 @@
-//! libFuzzer target: arbitrary bytes as an asset's `*.bake.toml`, through the CLI's own config
-//! loader (`cli/src/config`, compiled into this binary by path since kiln-cli has no library).
+//! libFuzzer target: arbitrary bytes as an asset's `*.bake.toml`, through the config loader
+//! `kiln bake` uses (`kiln::config`).
 //! Checks: no panic; an error's first line names the file (`kiln config` prints it as
 //! `kiln: <file>:<line>:<col>: ...`; further lines are source context starting with `   |`); an
 //! accepted config re-serialises to TOML.
 //! The same corpus is replayed through `kiln config` by `cli/tests/fuzz_config_corpus.rs`.
 #![no_main]
-#![allow(dead_code)]
 
-#[path = "../../cli/src/config/mod.rs"]
-mod config;
-#[path = "../../cli/src/error.rs"]
-mod error;
-
+use kiln::config;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
