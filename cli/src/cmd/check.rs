@@ -6,13 +6,11 @@
 //! checked against the asset's `report.json` and the files beside it (golden regression reads
 //! the map PNGs). Outputs older than their inputs fail `outputs.up_to_date`, so CI never gates
 //! on a stale bake. With `--report`, the gates recorded in that report (plus `--gate`) are checked
-//! against its figures alone.
+//! against its figures alone. The work is [`kiln::gates::check_assets`] and
+//! [`kiln::gates::check_report`].
 
 use crate::error::CliError;
-use kiln::config::{self, find_assets, load_asset};
-use kiln::gates;
-use kiln::incremental;
-use kiln::report::{AssetReport, GateResult, REPORT_FILE};
+use kiln::gates::{self, CheckedRow};
 use std::path::PathBuf;
 
 /// Arguments of `kiln check`.
