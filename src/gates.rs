@@ -307,7 +307,8 @@ pub fn check_report(path: &Path, overrides: &[String]) -> Result<Checked, crate:
     })?;
     let gates = crate::config::override_gates(base, overrides, path)?;
     let file = path.display().to_string();
-    let rows = evaluate_report(&gates, &report).into_iter().map(|r| CheckedRow { file: file.clone(), result: r });
+    let rows =
+        evaluate_report(&gates, &report).into_iter().map(|r| CheckedRow { file: file.clone(), result: r });
     Ok(Checked::new(rows.collect()))
 }
 

@@ -10,10 +10,10 @@ use kiln_bake::image::ColorSpace;
 use kiln_bake::io::image::{
     encode_png, encode_png8, read_image, read_pixels, BitDepth, ImageFileInfo, Pixels,
 };
+use kiln_bake::mip::Coverage;
 use kiln_bake::mip::{
     generate_mips8, generate_mips_owned, MipChain, MipChain8, MipLevelStats, MipOptions, WrapMode,
 };
-use kiln_bake::mip::Coverage;
 use kiln_bake::texture::{Texture, TextureFormat};
 use std::path::{Path, PathBuf};
 
@@ -172,9 +172,7 @@ pub fn run(req: &Request) -> Result<Summary, Error> {
     };
     let chain = match pixels {
         Pixels::Eight(image) => Chain::Eight(generate_mips8(image, options, mask).map_err(bad)?),
-        Pixels::Float(image) => {
-            Chain::Float(generate_mips_owned(image, options, mask).map_err(bad)?)
-        }
+        Pixels::Float(image) => Chain::Float(generate_mips_owned(image, options, mask).map_err(bad)?),
     };
     let levels = chain.stats().len();
     let ((level0_channels, level0_space), last) = chain.shape();

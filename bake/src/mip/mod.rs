@@ -238,8 +238,13 @@ impl Coverage<'_> {
     }
 }
 
-/// Builds the mip chain of `image`. `coverage_mask` (same size as the image) turns on per-level re-dilation of the texels outside the charts.
-pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<Coverage>) -> Result<MipChain> {
+/// Builds the mip chain of `image`. `coverage_mask` (same size as the image) turns on
+/// per-level re-dilation of the texels outside the charts.
+pub fn generate_mips(
+    image: &Image,
+    options: &MipOptions,
+    coverage_mask: Option<Coverage>,
+) -> Result<MipChain> {
     generate(Level0::Borrowed(image), options, coverage_mask)
 }
 
