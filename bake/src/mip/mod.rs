@@ -156,6 +156,12 @@ impl MipOptions {
     }
 }
 
+/// Bytes a chain of a `width × height` image holds at its peak beside its input: the working
+/// levels and their scratch, 16 B per texel and channel at 4 channels.
+pub fn peak_bytes(width: u32, height: u32) -> u64 {
+    width as u64 * height as u64 * 4 * 16
+}
+
 /// Number of levels of a full chain for a `width × height` image (down to 1×1).
 pub fn level_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
@@ -212,9 +218,33 @@ enum Layout {
     Normal { input_channels: u32 },
 }
 
-/// Builds the mip chain of `image`. `coverage_mask` (same size as the image; channel 0 ≥ 0.5
-/// means inside a chart) turns on per-level re-dilation of the texels outside the charts.
-pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<&Image>) -> Result<MipChain> {
+/// A chart coverage mask lent to a mip chain: `inside[y * width + x]` is true for texels inside
+/// a chart (an atlas bake's covered texels). The chain carries it down the levels.
+#[derive(Debug, Clone, Copy)]
+pub struct Coverage<'a> {
+    /// Width in texels (the image's).
+    pub width: u32,
+    /// Height in texels (the image's).
+    pub height: u32,
+    /// One flag per texel, row-major.
+    pub inside: &'a [bool],
+}
+
+impl Coverage<'_> {
+    /// The flags of a mask image (from a file): inside where channel 0 is at least 0.5.
+    pub fn threshold(image: &Image) -> Vec<bool> {
+        let c = (image.channels as usize).max(1);
+        image.data.chunks_exact(c).map(|t| t[0] >= 0.5).collect()
+    }
+}
+
+/// Builds the mip chain of `image`. `coverage_mask` (same size as the image) turns on
+/// per-level re-dilation of the texels outside the charts.
+pub fn generate_mips(
+    image: &Image,
+    options: &MipOptions,
+    coverage_mask: Option<Coverage>,
+) -> Result<MipChain> {
     generate(Level0::Borrowed(image), options, coverage_mask)
 }
 
@@ -223,7 +253,7 @@ pub fn generate_mips(image: &Image, options: &MipOptions, coverage_mask: Option<
 pub fn generate_mips_owned(
     image: Image,
     options: &MipOptions,
-    coverage_mask: Option<&Image>,
+    coverage_mask: Option<Coverage>,
 ) -> Result<MipChain> {
     generate(Level0::Owned(image), options, coverage_mask)
 }
@@ -251,24 +281,23 @@ impl Level0<'_> {
     }
 }
 
-fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) -> Result<MipChain> {
+fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<Coverage>) -> Result<MipChain> {
     let image = input.get();
     options.validate(image.channels, image.color_space)?;
     let (w0, h0, c_in) = (image.width, image.height, image.channels);
     if w0 == 0 || h0 == 0 || image.data.len() != w0 as usize * h0 as usize * c_in as usize {
         return Err(Error::Invalid(format!("image data does not match its size {w0}x{h0}x{c_in}")));
     }
-    let mask0: Option<Vec<bool>> = match coverage_mask {
+    let mask0: Option<&[bool]> = match coverage_mask {
         None => None,
         Some(m) => {
-            if m.width != w0 || m.height != h0 {
+            if m.width != w0 || m.height != h0 || m.inside.len() != w0 as usize * h0 as usize {
                 return Err(Error::Invalid(format!(
                     "coverage mask is {}x{}, the image is {w0}x{h0}",
                     m.width, m.height
                 )));
             }
-            let c = m.channels as usize;
-            Some(m.data.chunks_exact(c).map(|t| t[0] >= 0.5).collect())
+            Some(m.inside)
         }
     };
     let layout = if options.normal_map {
@@ -289,7 +318,7 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) 
     // a whole decoded copy of level 0 (the largest buffer of the chain).
     let stream = matches!(layout, Layout::Color { .. }) && mask0.is_none();
     let (mut work, wc) = if stream { (Vec::new(), c_in as usize) } else { to_working(image, layout) };
-    let mut mask = mask0;
+    let mut mask: Option<std::borrow::Cow<[bool]>> = mask0.map(std::borrow::Cow::Borrowed);
     let mut levels = Vec::with_capacity(count as usize);
     let mut stats = Vec::with_capacity(count as usize);
 
@@ -340,7 +369,7 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<&Image>) 
             let next_mask = downsample_mask(m, w, h, nw, nh);
             // The next level's taps reach this far (in its texels) from an inside texel.
             next = redilate(next, nw, nh, wc, &next_mask, dilation_radius(options.filter, nw, nh));
-            mask = Some(next_mask);
+            mask = Some(std::borrow::Cow::Owned(next_mask));
         }
         let (mut out, mean_len) = match layout {
             Layout::Normal { .. } => {
@@ -461,11 +490,8 @@ fn to_working(image: &Image, layout: Layout) -> (Vec<f32>, usize) {
             out.par_chunks_mut(wc).zip(texels).for_each(|(o, t)| {
                 let x = 2.0 * t[0] - 1.0;
                 let y = 2.0 * t[1] - 1.0;
-                let z = if input_channels == 2 {
-                    (1.0 - x * x - y * y).max(0.0).sqrt()
-                } else {
-                    2.0 * t[2] - 1.0
-                };
+                let z =
+                    if input_channels == 2 { crate::metrics::reconstruct_z(x, y) } else { 2.0 * t[2] - 1.0 };
                 let len = (x * x + y * y + z * z).sqrt();
                 // Unit vectors in, so coarser lengths measure only the spread of directions.
                 let inv = if len > 1e-12 { 1.0 / len } else { 0.0 };

@@ -55,6 +55,11 @@ mod tests;
 
 use crate::mesh::Mesh;
 use crate::simd::{self, X86_64V3};
+
+/// Bytes per triangle a [`Scene`] holds at its peak, with the BVH builder's temporaries and the
+/// loader's transient copies: an upper bound (the binned-SAH build and 8-wide BVH peak at about
+/// 270 B per triangle beyond the mesh).
+pub const PEAK_BYTES_PER_TRIANGLE: u64 = 480;
 #[cfg(test)]
 use bvh::Prepared;
 use bvh::{Triangles, WideBvh};

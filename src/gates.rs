@@ -9,10 +9,11 @@
 //! PSNR over all channels for scalar maps, mean angular error of the decoded vectors for normal
 //! maps.
 
-use crate::asset_report::{AssetReport, GateResult};
 use crate::config::resolved::Gates;
 use crate::config::Asset;
+use crate::report::{AssetReport, GateResult};
 use kiln_bake::io::image::read_image;
+use kiln_bake::metrics;
 use kiln_bake::ColorSpace;
 use std::path::Path;
 
@@ -213,33 +214,6 @@ pub fn evaluate_files(asset: &Asset, report: &AssetReport, out_dir: &Path) -> Ve
     rows.rows
 }
 
-/// PSNR in dB over all channels of two same-sized images with values in [0, 1].
-pub fn psnr(a: &kiln_bake::Image, b: &kiln_bake::Image) -> Option<f64> {
-    if a.width != b.width || a.height != b.height || a.channels != b.channels {
-        return None;
-    }
-    let mse = a.data.iter().zip(&b.data).map(|(x, y)| ((x - y) as f64).powi(2)).sum::<f64>()
-        / a.data.len().max(1) as f64;
-    Some(if mse == 0.0 { f64::INFINITY } else { 10.0 * (1.0 / mse).log10() })
-}
-
-/// Mean angle in degrees between the unit vectors encoded (`v * 2 - 1`, xyz) in two normal maps.
-pub fn mean_angular_error(a: &kiln_bake::Image, b: &kiln_bake::Image) -> Option<f64> {
-    if a.width != b.width || a.height != b.height || a.channels < 3 || b.channels < 3 {
-        return None;
-    }
-    let (ca, cb) = (a.channels as usize, b.channels as usize);
-    let n = a.width as usize * a.height as usize;
-    let mut sum = 0.0f64;
-    for i in 0..n {
-        let va = glam::Vec3::from_slice(&a.data[i * ca..i * ca + 3]) * 2.0 - 1.0;
-        let vb = glam::Vec3::from_slice(&b.data[i * cb..i * cb + 3]) * 2.0 - 1.0;
-        let cos = va.normalize_or_zero().dot(vb.normalize_or_zero()).clamp(-1.0, 1.0);
-        sum += (cos as f64).acos().to_degrees();
-    }
-    Some(sum / n.max(1) as f64)
-}
-
 /// Golden regression of each map PNG in `out_dir` against `gates.golden.dir`.
 pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> Vec<GateResult> {
     let Some(golden) = &asset.config.gates.golden else { return Vec::new() };
@@ -261,8 +235,11 @@ pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> V
                 continue;
             }
         };
-        let value =
-            if m.name == "normal" { mean_angular_error(&ours, &theirs) } else { psnr(&ours, &theirs) };
+        let value = if m.name == "normal" {
+            metrics::mean_angular_error(&ours, &theirs)
+        } else {
+            metrics::psnr(&ours, &theirs)
+        };
         match value {
             None => rows.push(
                 gate,
@@ -283,38 +260,101 @@ pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> V
     rows.rows
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use kiln_bake::Image;
+/// One row of `kiln check`: a gate result and the file it is about (a config, or a report).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CheckedRow {
+    /// The config (or report) file the row belongs to.
+    pub file: String,
+    /// The gate's outcome.
+    #[serde(flatten)]
+    pub result: GateResult,
+}
 
-    #[test]
-    fn psnr_of_known_error() {
-        let a = Image::new(2, 2, 1, ColorSpace::Linear, 0.5);
-        let mut b = a.clone();
-        b.data = vec![0.6; 4];
-        let p = psnr(&a, &b).unwrap();
-        assert!((p - 20.0).abs() < 1e-4, "{p}");
-        assert_eq!(psnr(&a, &a), Some(f64::INFINITY));
+/// The outcome of `kiln check`: every row, and how many failed.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    /// Every gate row, in order.
+    pub rows: Vec<CheckedRow>,
+    /// Rows that failed.
+    pub failed: usize,
+}
+
+impl Checked {
+    fn new(rows: Vec<CheckedRow>) -> Checked {
+        let failed = rows.iter().filter(|r| !r.result.passed).count();
+        Checked { rows, failed }
     }
 
-    #[test]
-    fn angular_error_of_a_tilted_map() {
-        let a = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5, 0.5, 1.0],
-        };
-        let d = 30f32.to_radians();
-        let b = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5 + 0.5 * d.sin(), 0.5, 0.5 + 0.5 * d.cos()],
-        };
-        assert!((mean_angular_error(&a, &b).unwrap() - 30.0).abs() < 1e-3);
+    /// Rows that passed.
+    pub fn passed(&self) -> usize {
+        self.rows.len() - self.failed
     }
+}
+
+/// Reads an asset report (`report.json`).
+pub fn read_report(path: &Path) -> Result<AssetReport, crate::Error> {
+    let bytes = kiln_bake::io::read_file(path)?;
+    serde_json::from_slice(&bytes)
+        .map_err(|e| crate::Error::file(path, format!("not a kiln asset report: {e}")))
+}
+
+/// The gates recorded in the report at `path` (with `overrides`, `--gate NAME=VALUE`) checked
+/// against its figures alone.
+pub fn check_report(path: &Path, overrides: &[String]) -> Result<Checked, crate::Error> {
+    let report = read_report(path)?;
+    let base = report.gate_config.clone().ok_or_else(|| {
+        crate::Error::file(path, "this report records no gate config (was it written by `kiln bake`?)")
+    })?;
+    let gates = crate::config::override_gates(base, overrides, path)?;
+    let file = path.display().to_string();
+    let rows =
+        evaluate_report(&gates, &report).into_iter().map(|r| CheckedRow { file: file.clone(), result: r });
+    Ok(Checked::new(rows.collect()))
+}
+
+/// Every gate of the assets named by `inputs` (configs, or folders searched for them), baked
+/// into their output folders (or `out/<name>/`), with `overrides` over their `[gates]`. Outputs
+/// older than their inputs fail `outputs.up_to_date`, so CI never gates on a stale bake; an
+/// asset that was never baked is an error.
+pub fn check_assets(
+    inputs: &[std::path::PathBuf],
+    out: Option<&Path>,
+    overrides: &[String],
+) -> Result<Checked, crate::Error> {
+    use crate::config::{find_assets, load_asset};
+    let mut rows = Vec::new();
+    for file in find_assets(inputs)? {
+        let asset = load_asset(&file, overrides)?;
+        let out_dir = asset.out_dir(out);
+        let report_path = out_dir.join(crate::report::REPORT_FILE);
+        if !report_path.is_file() {
+            return Err(crate::Error::file(
+                &asset.file,
+                format!("not baked: {} does not exist (run `kiln bake` first)", report_path.display()),
+            ));
+        }
+        let report = read_report(&report_path)?;
+        let shown = asset.file.display().to_string();
+        // Freshness against the config as written: `--gate` overrides change what is checked,
+        // not what was baked.
+        let hash = if overrides.is_empty() {
+            crate::incremental::input_hash(&asset)?
+        } else {
+            crate::incremental::input_hash(&load_asset(&file, &[])?)?
+        };
+        let fresh = crate::incremental::is_up_to_date(&out_dir, &hash);
+        let stale = GateResult {
+            asset: asset.config.name.clone(),
+            gate: "outputs.up_to_date".into(),
+            subject: out_dir.display().to_string(),
+            value: if fresh { "current".into() } else { "stale or modified".into() },
+            limit: "baked from the current inputs".into(),
+            passed: fresh,
+        };
+        rows.push(CheckedRow { file: shown.clone(), result: stale });
+        for r in evaluate_all(&asset, &report, &out_dir) {
+            rows.push(CheckedRow { file: shown.clone(), result: r });
+        }
+    }
+    Ok(Checked::new(rows))
 }
