@@ -64,8 +64,9 @@ pub const DEFAULT_WINDOW_FRACTION: f32 = 0.025;
 /// start, as a fraction of the whole window (front + back).
 const NEAREST_LEAD: f32 = 0.005;
 
-/// Which high-poly hit a ray keeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+/// Which high-poly hit a ray keeps (CLI `--hit`, TOML `hit`: `first_from_cage` | `nearest`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum HitSelection {
     /// The hit nearest to the ray origin (the front end of the window, or the cage): Blender's
@@ -73,12 +74,15 @@ pub enum HitSelection {
     #[default]
     FirstFromCage,
     /// The hit nearest to the low surface point, looking both ways.
+    #[serde(rename = "nearest")]
+    #[cfg_attr(feature = "cli", value(name = "nearest"))]
     NearestToSurface,
 }
 
 /// Which low-poly normal the bake rays follow (the map is always expressed in the low mesh's own
-/// shading frame).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+/// shading frame). CLI `--ray-normals`, TOML `ray_normals`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum RayNormals {
     /// The interpolated shading normal: split normals at hard edges give each face its own ray

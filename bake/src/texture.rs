@@ -15,8 +15,12 @@ use crate::error::{Error, Result};
 use crate::image::{linear_to_srgb, srgb_to_linear, ColorSpace, Image, Image8};
 use std::path::Path;
 
-/// Pixel formats kiln reads and writes in DDS and KTX2 files.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// Pixel formats kiln reads and writes in DDS and KTX2 files. Serialised (and parsed) by
+/// [`TextureFormat::name`]: `bc1`, …, `rgba32f`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", value(rename_all = "lower"))]
 pub enum TextureFormat {
     /// BC1 (DXT1): RGB 5:6:5 endpoints, 2-bit indices; 1-bit (punch-through) alpha. 8 bytes/block.
     Bc1,

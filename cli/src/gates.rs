@@ -180,9 +180,9 @@ pub fn evaluate_files(asset: &Asset, report: &AssetReport, out_dir: &Path) -> Ve
             let srgb = enc.color_space == crate::config::resolved::Space::Srgb
                 && matches!(
                     enc.format,
-                    crate::config::schema::Format::Bc1
-                        | crate::config::schema::Format::Bc3
-                        | crate::config::schema::Format::Bc7
+                    kiln_bake::texture::TextureFormat::Bc1
+                        | kiln_bake::texture::TextureFormat::Bc3
+                        | kiln_bake::texture::TextureFormat::Bc7
                 );
             let want = format!("{}{}", enc.format.name(), if srgb { " srgb" } else { "" });
             let got = format!("{}{}", tex.format.name(), if tex.srgb { " srgb" } else { "" });

@@ -7,7 +7,7 @@
 
 use crate::asset_report::*;
 use crate::config::resolved::Encode;
-use crate::config::schema::{Container, Format, Quality};
+use crate::config::schema::Container;
 use crate::config::Asset;
 use crate::error::CliError;
 use crate::html::Picture;
@@ -113,8 +113,8 @@ impl Run<'_> {
         enc: &Encode,
         normal: bool,
     ) -> Result<TextureOutput, CliError> {
-        let format = texture_format(enc.format);
-        let opts = EncodeOptions { quality: bc_quality(enc.quality), alpha_cutoff: None };
+        let format = enc.format;
+        let opts = EncodeOptions { quality: enc.quality, alpha_cutoff: None };
         let t = Instant::now();
         let tex = kiln_bake::bc::compress(levels, format, opts)
             .map_err(|e| CliError::Usage(format!("{}: {name}: compress: {e}", self.asset.file.display())))?;
@@ -369,10 +369,7 @@ fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::normal
             o.samples_per_texel = n.samples_per_texel;
             o.match_by_name = n.match_by_name;
             o.ignore_backfaces = n.ignore_backfaces;
-            o.hit_selection = match n.hit {
-                crate::config::schema::Hit::FirstFromCage => kiln_bake::normal::HitSelection::FirstFromCage,
-                crate::config::schema::Hit::Nearest => kiln_bake::normal::HitSelection::NearestToSurface,
-            };
+            o.hit_selection = n.hit;
             o.ray_normals = n.ray_normals;
             o.dilate = n.dilate;
         }
@@ -436,24 +433,6 @@ fn mask_image(baked: &[bool], width: u32, height: u32) -> Image {
     Image { width, height, channels: 1, color_space: kiln_bake::ColorSpace::Linear, data }
 }
 
-fn texture_format(f: Format) -> TextureFormat {
-    match f {
-        Format::Bc1 => TextureFormat::Bc1,
-        Format::Bc3 => TextureFormat::Bc3,
-        Format::Bc4 => TextureFormat::Bc4,
-        Format::Bc5 => TextureFormat::Bc5,
-        Format::Bc7 => TextureFormat::Bc7,
-    }
-}
-
-fn bc_quality(q: Quality) -> kiln_bake::bc::Quality {
-    match q {
-        Quality::Fast => kiln_bake::bc::Quality::Fast,
-        Quality::Normal => kiln_bake::bc::Quality::Normal,
-        Quality::Best => kiln_bake::bc::Quality::Best,
-    }
-}
-
 /// One texel as RGBA the way the encoder sees it (gray → RGB, missing alpha → 1).
 fn rgba_of(p: &[f32]) -> [f32; 4] {
     match p.len() {
@@ -472,13 +451,13 @@ fn rgba(img: &Image) -> Vec<[f32; 4]> {
 /// PSNR in dB of a decoded level against its source over the channels the format stores
 /// (BC4: R; BC5: R, G; BC1: RGB; BC3/BC7: RGB, plus A when the source has alpha), in the
 /// images' own encoding (sRGB values for sRGB textures).
-fn channel_psnr(decoded: &Image, source: &Image, format: Format) -> Option<f64> {
+fn channel_psnr(decoded: &Image, source: &Image, format: TextureFormat) -> Option<f64> {
     let channels: &[usize] = match format {
-        Format::Bc4 => &[0],
-        Format::Bc5 => &[0, 1],
-        Format::Bc1 => &[0, 1, 2],
-        Format::Bc3 | Format::Bc7 if source.has_alpha() => &[0, 1, 2, 3],
-        Format::Bc3 | Format::Bc7 => &[0, 1, 2],
+        TextureFormat::Bc4 => &[0],
+        TextureFormat::Bc5 => &[0, 1],
+        TextureFormat::Bc1 => &[0, 1, 2],
+        _ if source.has_alpha() => &[0, 1, 2, 3],
+        _ => &[0, 1, 2],
     };
     // Sources are compared as the encoder sees them (gray → RGB, no alpha → 1); decoders give
     // BC4 as one channel (R) and BC5 as two (R, G), the others as RGBA.

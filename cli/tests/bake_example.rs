@@ -96,7 +96,7 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
     let t = String::from_utf8_lossy(&o.stdout);
     let row = t.lines().find(|l| l.contains("atlas.min_padding")).unwrap();
     assert!(row.contains(">= 40") && row.ends_with("FAIL") && !row.contains("not measured"), "{t}");
-    let o = run_in(&dir, &["check", "--report", "a/crate/report.json", "--gate", "textures.min_psnr=99"]);
+    let o = run_in(&dir, &["check", "a/crate/report.json", "--gate", "textures.min_psnr=99"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("textures.min_psnr"));
 }

@@ -108,7 +108,8 @@ fn check_fails_a_stale_bake_and_passes_a_fresh_one() {
     assert!(t.contains("outputs.up_to_date") && t.contains("FAIL"), "{t}");
     let o = run_in(&dir, &["check", "one", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v[0]["gate"], "outputs.up_to_date");
-    assert_eq!(v[0]["passed"], false);
-    assert_eq!(v[0]["file"], "one/one.bake.toml");
+    assert_eq!(v["gates"][0]["gate"], "outputs.up_to_date");
+    assert_eq!(v["gates"][0]["passed"], false);
+    assert_eq!(v["gates"][0]["file"], "one/one.bake.toml");
+    assert!(v["failed"].as_u64().unwrap() >= 1, "{v}");
 }

@@ -70,11 +70,14 @@ pub fn decode(format: TextureFormat, data: &[u8], width: u32, height: u32) -> Re
 }
 
 /// Encoder effort. Every level is deterministic; higher levels search more candidates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
 pub enum Quality {
     /// Principal-axis endpoints with one refit: for previews and iteration.
     Fast,
     /// A few refits and a short endpoint search: the default.
+    #[default]
     Normal,
     /// Exhaustive or cluster searches: for shipping builds.
     Best,

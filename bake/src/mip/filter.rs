@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 /// The mip filter (CLI `--filter`, TOML `filter`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum MipFilter {
     /// Area average: the 2×2 box of the textbook mip map (exact area weights on odd sizes).
@@ -30,6 +31,8 @@ pub enum MipFilter {
     #[default]
     Kaiser,
     /// Lanczos, three lobes.
+    #[serde(alias = "lanczos3")]
+    #[cfg_attr(feature = "cli", value(alias = "lanczos3"))]
     Lanczos,
     /// Mitchell–Netravali cubic, B = C = 1/3.
     Mitchell,
@@ -129,9 +132,12 @@ impl std::str::FromStr for MipFilter {
 
 /// What a filter tap beyond an edge reads (CLI `--wrap`, `--wrap-u`, `--wrap-v`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum WrapMode {
     /// The opposite edge (tileable textures stay tileable).
+    #[serde(alias = "wrap")]
+    #[cfg_attr(feature = "cli", value(alias = "wrap"))]
     Repeat,
     /// The edge texel.
     Clamp,

@@ -45,6 +45,7 @@ use serde::{Deserialize, Serialize};
 
 /// What the last channel of a 2- or 4-channel image means to the filter (CLI `--alpha`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum AlphaMode {
     /// Alpha is opacity: colour is weighted by alpha while filtering.

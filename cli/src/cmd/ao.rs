@@ -1,11 +1,11 @@
 //! `kiln ao <mesh-with-uvs> -o <ao.png|ao.exr>`: bake ambient occlusion into a texture (or, with
 //! `--per-vertex`, into the COLOR_0 of a glb).
 
+use crate::cmd::common::{CommonArgs, MemoryArgs};
 use crate::error::CliError;
 use crate::geometry::{self, GeometryReport};
 use crate::memory;
 use crate::progress;
-use crate::report::write_report;
 use kiln_bake::ao::{bake_ao_map, bake_ao_vertices, AoSettings};
 use kiln_bake::io::gltf::MeshExtras;
 use kiln_bake::io::image::{write_image, BitDepth};
@@ -16,11 +16,12 @@ use std::time::Instant;
 
 /// Arguments of `kiln ao`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln ao [OPTIONS] <MESH> -o <OUT>")]
 pub struct Args {
     /// The mesh to bake (glTF/glb or OBJ), with UVs unless `--per-vertex`.
     pub mesh: PathBuf,
     /// Output: `.png` or `.exr` (linear AO, 1 = unoccluded); `.glb` with `--per-vertex`.
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Texture width and height in texels.
     #[arg(long, default_value_t = 1024)]
@@ -48,16 +49,12 @@ pub struct Args {
     /// Bake AO per vertex into the COLOR_0 of a glb instead of a texture.
     #[arg(long)]
     pub per_vertex: bool,
-    /// Refuse bakes whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
-    /// default: 3/4 of the machine's available memory (see `memory.rs`).
-    #[arg(long)]
-    pub max_memory: Option<String>,
-    /// Write a JSON report here.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    /// --max-memory.
+    #[command(flatten)]
+    pub memory: MemoryArgs,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// The `--report` JSON.
@@ -111,7 +108,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if !(t.is_finite() && (0.0..1.0).contains(&t)) {
         return Err(CliError::Usage(format!("--noise-threshold: must be in [0, 1) (got {t})")));
     }
-    let max_memory = memory::limit(args.max_memory.as_deref())?;
+    let max_memory = args.memory.limit()?;
     let ext = args.output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match (args.per_vertex, ext.as_str()) {
         (false, "png" | "exr") | (true, "glb") => {}
@@ -141,7 +138,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let report = if args.per_vertex {
         let need = memory::ao_vertices(&mesh, &occluders);
         memory::check(&args.mesh, "a per-vertex AO bake", need, max_memory)?;
-        let bar = progress::bar(mesh.positions.len() as u64, "ao", args.quiet);
+        let bar = progress::bar(mesh.positions.len() as u64, "ao", args.common.no_progress());
         let ao = bake_ao_vertices(&mesh, &occluder_refs, &settings, &|n| bar.inc(n))?;
         bar.finish_and_clear();
         let colors = ao.values.iter().map(|&v| glam::Vec4::new(v, v, v, 1.0)).collect();
@@ -175,7 +172,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         let need = memory::ao_map(&mesh, &occluders, args.resolution, args.resolution, bits);
         memory::check(&args.mesh, &format!("a {r}x{r} AO bake", r = args.resolution), need, max_memory)?;
         let res = args.resolution;
-        let bar = progress::bar(res as u64 * res as u64, "ao", args.quiet);
+        let bar = progress::bar(res as u64 * res as u64, "ao", args.common.no_progress());
         let ao = bake_ao_map(&mesh, &occluder_refs, res, res, &settings, &|n| bar.inc(n))
             .map_err(|e| CliError::file(&args.mesh, e))?;
         bar.finish_and_clear();
@@ -211,20 +208,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
             .then(|| geometry::total(occluders.iter().map(geometry::survey))),
         ..report
     };
-    println!(
-        "{}: AO {} -> {}: {} rays in {:.2} s ({:.1} Mrays/s), mean AO {:.3}",
-        args.mesh.display(),
-        report.mode,
-        args.output.display(),
-        report.rays,
-        report.bake_seconds,
-        report.mrays_per_second,
-        report.mean_ao
-    );
-    if let Some(path) = &args.report {
-        write_report(path, &report)?;
-    }
-    Ok(())
+    args.common.finish(&report, || {
+        println!(
+            "{}: AO {} -> {}: {} rays in {:.2} s ({:.1} Mrays/s), mean AO {:.3}",
+            args.mesh.display(),
+            report.mode,
+            args.output.display(),
+            report.rays,
+            report.bake_seconds,
+            report.mrays_per_second,
+            report.mean_ao
+        )
+    })
 }
 
 fn report_base(args: &Args, triangles: u64) -> Report {

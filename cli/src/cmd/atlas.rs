@@ -2,6 +2,7 @@
 //! write it with the new UVs as TEXCOORD_0, or as TEXCOORD_1 (`--uv-set 1`, lightmaps) keeping the
 //! original TEXCOORD_0. Vertices are split along chart seams; faces keep their order (and names).
 
+use crate::cmd::common::CommonArgs;
 use crate::error::CliError;
 use kiln_atlas::{generate, AtlasInput, AtlasOptions, ChartKind};
 use kiln_bake::image::{ColorSpace, Image};
@@ -13,11 +14,12 @@ use std::path::PathBuf;
 
 /// Arguments of `kiln atlas`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln atlas [OPTIONS] <MESH> -o <OUT>")]
 pub struct Args {
     /// The mesh to unwrap (.obj, .gltf, .glb).
     pub mesh: PathBuf,
     /// Output mesh (.glb, or .obj for `--uv-set 0`).
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Atlas side in texels (the atlas is exactly this square).
     #[arg(long, default_value_t = 1024)]
@@ -40,9 +42,9 @@ pub struct Args {
     /// Also write a picture of the layout (PNG, `resolution` square).
     #[arg(long)]
     pub preview: Option<PathBuf>,
-    /// Write a JSON report here.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 fn kind_name(k: ChartKind) -> &'static str {
@@ -129,46 +131,44 @@ pub fn run(args: Args) -> Result<(), CliError> {
             .zip(s.chart_kinds)
             .map(|(k, n)| (kind_name(*k).to_string(), json!(n)))
             .collect();
-    if let Some(path) = &args.report {
-        let report = json!({
-            "command": "atlas",
-            "input": {"file": args.mesh.display().to_string(), "vertices": mesh.positions.len(), "triangles": mesh.indices.len()},
-            "output": {"file": args.output.display().to_string(), "vertices": atlas.vertices.len(), "uv_set": args.uv_set},
-            "resolution": atlas.resolution,
-            "padding_texels": args.padding,
-            "block_align": args.block_align,
-            "repack": args.repack,
-            "texels_per_unit": atlas.texels_per_unit,
-            "charts": s.charts,
-            "chart_kinds": kinds,
-            "utilization": s.utilization,
-            "stretch_l2": s.stretch.l2,
-            "stretch_linf": s.stretch.linf,
-            "overlapping_triangle_pairs": s.overlapping_pairs,
-            "flipped_triangles": s.flipped_triangles,
-            "mirrored_charts": s.mirrored_charts,
-            "repairs": {
-                "degenerate_faces": s.repairs.degenerate_faces,
-                "non_manifold_edges": s.repairs.non_manifold_edges,
-                "inconsistent_winding_edges": s.repairs.inconsistent_edges,
-                "chart_splits": s.repairs.chart_splits,
-                "non_disk_splits": s.repairs.non_disk_splits,
-                "rounding_splits": s.repairs.rounding_splits,
-                "ortho_fallbacks": s.repairs.ortho_fallbacks,
-                "lscm_rejected_flipped": s.repairs.rejected_flipped,
-                "lscm_rejected_overlapping": s.repairs.rejected_overlapping,
-            },
-            "timings_s": {
-                "topology": s.timings.topology_s,
-                "segment": s.timings.segment_s,
-                "parameterize": s.timings.parameterize_s,
-                "pack": s.timings.pack_s,
-                "total": s.timings.total_s,
-            },
-        });
-        crate::report::write_report(path, &report)?;
-    }
-    println!(
+    let report = json!({
+        "command": "atlas",
+        "input": {"file": args.mesh.display().to_string(), "vertices": mesh.positions.len(), "triangles": mesh.indices.len()},
+        "output": {"file": args.output.display().to_string(), "vertices": atlas.vertices.len(), "uv_set": args.uv_set},
+        "resolution": atlas.resolution,
+        "padding_texels": args.padding,
+        "block_align": args.block_align,
+        "repack": args.repack,
+        "texels_per_unit": atlas.texels_per_unit,
+        "charts": s.charts,
+        "chart_kinds": kinds,
+        "utilization": s.utilization,
+        "stretch_l2": s.stretch.l2,
+        "stretch_linf": s.stretch.linf,
+        "overlapping_triangle_pairs": s.overlapping_pairs,
+        "flipped_triangles": s.flipped_triangles,
+        "mirrored_charts": s.mirrored_charts,
+        "repairs": {
+            "degenerate_faces": s.repairs.degenerate_faces,
+            "non_manifold_edges": s.repairs.non_manifold_edges,
+            "inconsistent_winding_edges": s.repairs.inconsistent_edges,
+            "chart_splits": s.repairs.chart_splits,
+            "non_disk_splits": s.repairs.non_disk_splits,
+            "rounding_splits": s.repairs.rounding_splits,
+            "ortho_fallbacks": s.repairs.ortho_fallbacks,
+            "lscm_rejected_flipped": s.repairs.rejected_flipped,
+            "lscm_rejected_overlapping": s.repairs.rejected_overlapping,
+        },
+        "timings_s": {
+            "topology": s.timings.topology_s,
+            "segment": s.timings.segment_s,
+            "parameterize": s.timings.parameterize_s,
+            "pack": s.timings.pack_s,
+            "total": s.timings.total_s,
+        },
+    });
+    args.common.finish(&report, || {
+        println!(
         "kiln atlas: {}: {} charts, utilization {:.3} at {}², L2 stretch {:.4}, {} overlaps, {:.2} s -> {}",
         args.mesh.display(),
         s.charts,
@@ -178,6 +178,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
         s.overlapping_pairs,
         s.timings.total_s,
         args.output.display()
-    );
-    Ok(())
+    )
+    })
 }

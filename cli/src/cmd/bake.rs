@@ -12,6 +12,7 @@
 //! next run rebakes.
 
 use crate::asset_report::{AssetReport, InputGeometry, HTML_FILE, REPORT_FILE};
+use crate::cmd::common::{CommonArgs, MemoryArgs};
 use crate::config::{find_assets, load_asset, Asset};
 use crate::error::CliError;
 use crate::geometry;
@@ -39,16 +40,12 @@ pub struct Args {
     /// Write every asset into `DIR/<name>/` instead of its configured output folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// No progress bars.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Write the run's summary as JSON.
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
-    /// Refuse assets whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
-    /// default: 3/4 of the machine's available memory (see `memory.rs`).
-    #[arg(long)]
-    pub max_memory: Option<String>,
+    /// --max-memory (per asset).
+    #[command(flatten)]
+    pub memory: MemoryArgs,
+    /// --quiet, --json, --report (the run's summary, one entry per asset).
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// What happened to one asset.
@@ -95,7 +92,7 @@ pub struct Summary {
 /// Runs `kiln bake`.
 pub fn run(args: Args) -> Result<(), CliError> {
     let start = Instant::now();
-    let max_memory = crate::memory::limit(args.max_memory.as_deref())?;
+    let max_memory = args.memory.limit()?;
     let files = find_assets(&args.inputs)?;
     let assets = files.iter().map(|f| load_asset(f, &[])).collect::<Result<Vec<Asset>, _>>()?;
     let out_dirs: Vec<PathBuf> = assets.iter().map(|a| a.out_dir(args.out.as_deref())).collect();
@@ -120,7 +117,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let pool =
         pool.build().map_err(|e| CliError::Usage(format!("cannot start {:?} threads: {e}", args.jobs)))?;
-    let multi = if args.quiet || !std::io::stderr().is_terminal() {
+    let multi = if args.common.no_progress() || !std::io::stderr().is_terminal() {
         MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
     } else {
         MultiProgress::new()
@@ -155,8 +152,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
             }
         }
     }
-    let mut printed_first = false;
-    for s in &summaries {
+    let summary = Summary {
+        kiln_version: env!("CARGO_PKG_VERSION"),
+        baked: summaries.iter().filter(|s| s.status == "baked").count(),
+        skipped: summaries.iter().filter(|s| s.status == "skipped").count(),
+        failed: summaries.iter().filter(|s| s.status == "failed").count(),
+        seconds: start.elapsed().as_secs_f64(),
+        assets: summaries,
+    };
+    // The first failure is returned (and printed by main); the others are printed here.
+    for s in summary.assets.iter().filter(|s| s.status == "failed").skip(1) {
+        eprintln!("kiln: {}", s.error.as_deref().unwrap_or("failed"));
+    }
+    args.common.finish(&summary, || print_text(&summary))?;
+    match first_error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// The text summary: one line per baked or skipped asset, then the totals.
+fn print_text(summary: &Summary) {
+    for s in &summary.assets {
         match s.status {
             "baked" => println!(
                 "{}: baked in {:.2} s -> {}{} (report: {})",
@@ -171,30 +188,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 s.html
             ),
             "skipped" => println!("{}: unchanged, skipped ({}; --force rebakes)", s.asset, s.out_dir),
-            // The first failure is returned (and printed by main); the others are printed here.
-            _ if printed_first => eprintln!("kiln: {}", s.error.as_deref().unwrap_or("failed")),
-            _ => printed_first = true,
+            _ => {}
         }
     }
-    let summary = Summary {
-        kiln_version: env!("CARGO_PKG_VERSION"),
-        baked: summaries.iter().filter(|s| s.status == "baked").count(),
-        skipped: summaries.iter().filter(|s| s.status == "skipped").count(),
-        failed: summaries.iter().filter(|s| s.status == "failed").count(),
-        seconds: start.elapsed().as_secs_f64(),
-        assets: summaries,
-    };
     println!(
         "kiln bake: {} baked, {} skipped (unchanged), {} failed in {:.2} s",
         summary.baked, summary.skipped, summary.failed, summary.seconds
     );
-    if let Some(path) = &args.report {
-        crate::report::write_report(path, &summary)?;
-    }
-    match first_error {
-        Some(e) => Err(e),
-        None => Ok(()),
-    }
 }
 
 fn bake_one(

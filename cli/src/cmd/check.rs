@@ -1,14 +1,15 @@
-//! `kiln check <asset.bake.toml|folder>... [--out DIR] [--gate NAME=VALUE]... | --report r.json`:
+//! `kiln check <asset.bake.toml|folder|report.json>... [--out DIR] [--gate NAME=VALUE]...`:
 //! CI gates on baked outputs. Exit 0 when every gate passes, 1 with a table of what failed, 2 when
 //! an asset is not baked or its config is bad.
 //!
 //! With configs, the gates come from each config's `[gates]` (plus `--gate` overrides) and are
 //! checked against the asset's `report.json` and the files beside it (golden regression reads
 //! the map PNGs). Outputs older than their inputs fail `outputs.up_to_date`, so CI never gates
-//! on a stale bake. With `--report`, the gates recorded in that report (plus `--gate`) are checked
-//! against its figures alone.
+//! on a stale bake. An input ending in `.json` is an asset report: the gates recorded in it
+//! (plus `--gate`) are checked against its figures alone.
 
 use crate::asset_report::{AssetReport, GateResult, REPORT_FILE};
+use crate::cmd::common::CommonArgs;
 use crate::config::{self, find_assets, load_asset};
 use crate::error::CliError;
 use crate::gates;
@@ -18,8 +19,9 @@ use std::path::PathBuf;
 /// Arguments of `kiln check`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Asset configs (`*.bake.toml`) or folders to search for them.
-    #[arg(required_unless_present = "report", conflicts_with = "report")]
+    /// Asset configs (`*.bake.toml`), folders to search for them, or asset reports
+    /// (`report.json`, checked against the gates they record).
+    #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Where the assets were baked (`kiln bake --out DIR`).
     #[arg(long, value_name = "DIR")]
@@ -27,12 +29,21 @@ pub struct Args {
     /// Override a gate: `--gate atlas.min_utilization=0.6` (repeatable).
     #[arg(long = "gate", value_name = "NAME=VALUE")]
     pub gates: Vec<String>,
-    /// Check one asset report instead of configs.
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
-    /// Print the results as JSON (one object per gate row, with the config file for annotations).
-    #[arg(long)]
-    pub json: bool,
+    /// --quiet, --json, --report (the summary holds one row per gate, with the file it is about
+    /// for CI annotations).
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// What `--json` prints and `--report` writes.
+#[derive(serde::Serialize)]
+struct Summary {
+    /// Gates that passed.
+    passed: usize,
+    /// Gates that failed.
+    failed: usize,
+    /// Every gate, in the order checked.
+    gates: Vec<Row>,
 }
 
 /// One printed row: the gate result and the file it is about.
@@ -46,7 +57,9 @@ struct Row {
 /// Runs `kiln check`.
 pub fn run(args: Args) -> Result<(), CliError> {
     let mut rows = Vec::new();
-    if let Some(path) = &args.report {
+    let (reports, configs): (Vec<&PathBuf>, Vec<&PathBuf>) =
+        args.inputs.iter().partition(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")));
+    for path in reports {
         let report = read_report(path)?;
         let base = report.gate_config.clone().ok_or_else(|| {
             CliError::file(path, "this report records no gate config (was it written by `kiln bake`?)")
@@ -55,8 +68,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         for r in gates::evaluate_report(&gates, &report) {
             rows.push(Row { file: path.display().to_string(), result: r });
         }
-    } else {
-        for file in find_assets(&args.inputs)? {
+    }
+    let configs: Vec<PathBuf> = configs.into_iter().cloned().collect();
+    if !configs.is_empty() {
+        for file in find_assets(&configs)? {
             let asset = load_asset(&file, &args.gates)?;
             let out_dir = asset.out_dir(args.out.as_deref());
             let report_path = out_dir.join(REPORT_FILE);
@@ -91,13 +106,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
     }
     let failed = rows.iter().filter(|r| !r.result.passed).count();
-    if args.json {
-        let text = serde_json::to_string_pretty(&rows).map_err(|e| CliError::Usage(e.to_string()))?;
-        println!("{text}");
-    } else {
-        print_table(&rows);
-        println!("kiln check: {} gate(s) passed, {failed} failed", rows.len() - failed);
-    }
+    let summary = Summary { passed: rows.len() - failed, failed, gates: rows };
+    args.common.finish(&summary, || {
+        print_table(&summary.gates);
+        println!("kiln check: {} gate(s) passed, {failed} failed", summary.passed);
+    })?;
     if failed > 0 {
         Err(CliError::CheckFailed)
     } else {

@@ -7,6 +7,7 @@
 //! The summary and `--report` give `encode_seconds` (encoders only, no file IO or mips) and the
 //! PSNR of level 0 against the source per channel (kiln's decoder, 8-bit).
 
+use crate::cmd::common::CommonArgs;
 use crate::cmd::mip_args::MipArgs;
 use crate::error::CliError;
 use kiln_bake::bc::{self, EncodeOptions, Quality};
@@ -18,18 +19,19 @@ use std::path::PathBuf;
 
 /// Arguments of `kiln compress`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln compress [OPTIONS] <INPUT> -o <OUT> --format <FORMAT>")]
 pub struct Args {
     /// The source image (.png, .jpg, .exr).
     pub input: PathBuf,
     /// The output texture (.dds or .ktx2).
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
-    /// Block format: bc1, bc3, bc4, bc5 or bc7.
-    #[arg(long)]
-    pub format: String,
-    /// Encoder effort: fast, normal or best.
-    #[arg(long, default_value = "normal")]
-    pub quality: String,
+    /// Block format.
+    #[arg(long, value_parser = block_formats(), ignore_case = true)]
+    pub format: TextureFormat,
+    /// Encoder effort.
+    #[arg(long, value_enum, default_value_t, ignore_case = true)]
+    pub quality: Quality,
     /// Treat the colour channels as sRGB (`*_SRGB` formats).
     #[arg(long, conflicts_with = "linear")]
     pub srgb: bool,
@@ -46,12 +48,18 @@ pub struct Args {
     /// also makes BC5 report the angular error of the reconstructed normal).
     #[command(flatten)]
     pub mip: MipArgs,
-    /// Write a JSON report here.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// No summary line.
-    #[arg(long)]
-    pub quiet: bool,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// `--format`'s values: the block-compressed [`TextureFormat`]s, by their names.
+fn block_formats() -> impl clap::builder::TypedValueParser<Value = TextureFormat> {
+    use clap::builder::TypedValueParser as _;
+    use clap::ValueEnum as _;
+    let names = TextureFormat::ALL.into_iter().filter(|f| f.is_block_compressed());
+    clap::builder::PossibleValuesParser::new(names.filter_map(|f| f.to_possible_value()))
+        .try_map(|name| TextureFormat::from_name(&name).ok_or(format!("unknown format '{name}'")))
 }
 
 /// The `--report` JSON.
@@ -83,11 +91,7 @@ fn psnr(mse: f64) -> Option<f64> {
 
 /// Runs `kiln compress`.
 pub fn run(args: Args) -> Result<(), CliError> {
-    let format = TextureFormat::from_name(&args.format)
-        .filter(|f| f.is_block_compressed())
-        .ok_or_else(|| CliError::Usage(format!("--format {}: use bc1, bc3, bc4, bc5 or bc7", args.format)))?;
-    let quality = Quality::from_name(&args.quality)
-        .ok_or_else(|| CliError::Usage(format!("--quality {}: use fast, normal or best", args.quality)))?;
+    let (format, quality) = (args.format, args.quality);
     let ext = args.output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     if ext != "dds" && ext != "ktx2" {
         return Err(CliError::file(&args.output, "output must end in .dds or .ktx2"));
@@ -195,10 +199,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 
     let decoded = bc::decode(format, &tex.levels[0], w, h)?;
     let report = measure(&args, &tex, &rgba[0], &decoded, quality, encode_seconds);
-    if let Some(path) = &args.report {
-        crate::report::write_report(path, &report)?;
-    }
-    if !args.quiet {
+    args.common.finish(&report, || {
         let db = report.psnr.map_or("lossless".to_string(), |p| format!("{p:.2} dB"));
         println!(
             "{}: {} {}{} {}x{}, {} level(s), {} bytes, PSNR {db}, encoded in {:.3} s ({:.2} Mpix/s)",
@@ -212,9 +213,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
             report.bytes,
             encode_seconds,
             report.megapixels_per_second
-        );
-    }
-    Ok(())
+        )
+    })
 }
 
 fn measure(args: &Args, tex: &Texture, src: &[u8], dec: &[u8], quality: Quality, secs: f64) -> Report {

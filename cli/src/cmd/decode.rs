@@ -5,6 +5,7 @@
 //! them); everything else RGBA. sRGB textures give PNGs tagged sRGB. RGBA32F levels are best
 //! written as `.exr` (a PNG clamps to [0, 1]).
 
+use crate::cmd::common::CommonArgs;
 use crate::error::CliError;
 use kiln_bake::image::Image;
 use kiln_bake::io::image::{write_image, BitDepth};
@@ -13,18 +14,19 @@ use std::path::PathBuf;
 
 /// Arguments of `kiln decode`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln decode [OPTIONS] <INPUT> -o <OUT>")]
 pub struct Args {
     /// The texture (.dds or .ktx2).
     pub input: PathBuf,
     /// The output image (.png or .exr).
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Mip level to decode (0 = largest).
     #[arg(long, default_value_t = 0)]
     pub level: usize,
-    /// No summary line.
-    #[arg(long)]
-    pub quiet: bool,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln decode`.
@@ -45,7 +47,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
         img
     };
     write_image(&args.output, &img, BitDepth::Eight)?;
-    if !args.quiet {
+    let summary = serde_json::json!({
+        "input": args.input.display().to_string(),
+        "output": args.output.display().to_string(),
+        "format": tex.format,
+        "srgb": tex.srgb,
+        "level": args.level,
+        "levels": tex.levels.len(),
+        "width": img.width,
+        "height": img.height,
+        "channels": img.channels,
+    });
+    args.common.finish(&summary, || {
         println!(
             "{}: level {} of {} ({} {}x{}) decoded",
             args.output.display(),
@@ -54,7 +67,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
             tex.format,
             img.width,
             img.height
-        );
-    }
-    Ok(())
+        )
+    })
 }

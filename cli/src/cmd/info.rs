@@ -1,5 +1,6 @@
 //! `kiln info <file> [--json]`: describe a mesh or image file.
 
+use crate::cmd::common::CommonArgs;
 use crate::error::CliError;
 use kiln_bake::io::image::read_image_info;
 use kiln_bake::io::mesh::load_mesh_bytes;
@@ -12,12 +13,9 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// The file to describe (.obj, .gltf, .glb, .png, .jpg, .exr).
     pub file: PathBuf,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    pub json: bool,
-    /// Also write the JSON description to this file.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
+    /// --quiet, --json, --report (the description).
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln info`.
@@ -34,15 +32,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     } else {
         mesh_info(&args.file, &bytes)?
     };
-    if let Some(report) = &args.report {
-        crate::report::write_report(report, &value)?;
-    }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&value).unwrap_or_default());
-    } else {
-        print_text(&value);
-    }
-    Ok(())
+    args.common.finish(&value, || print_text(&value))
 }
 
 fn image_info(path: &Path) -> Result<Value, CliError> {

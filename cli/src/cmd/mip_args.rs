@@ -13,17 +13,17 @@ use std::path::PathBuf;
 /// [`MipOptions::default`]).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct MipArgs {
-    /// Mip filter: box | kaiser | lanczos | mitchell [default: kaiser].
-    #[arg(long, value_name = "FILTER")]
+    /// Mip filter [default: kaiser].
+    #[arg(long, value_enum, ignore_case = true, value_name = "FILTER")]
     pub filter: Option<MipFilter>,
-    /// Edge behaviour of the filter taps on both axes: repeat | clamp | mirror [default: mirror].
-    #[arg(long, value_name = "MODE")]
+    /// Edge behaviour of the filter taps on both axes [default: mirror].
+    #[arg(long, value_enum, ignore_case = true, value_name = "MODE")]
     pub wrap: Option<WrapMode>,
     /// Edge behaviour along u (horizontal), overriding --wrap.
-    #[arg(long, value_name = "MODE")]
+    #[arg(long, value_enum, ignore_case = true, value_name = "MODE")]
     pub wrap_u: Option<WrapMode>,
     /// Edge behaviour along v (vertical), overriding --wrap.
-    #[arg(long, value_name = "MODE")]
+    #[arg(long, value_enum, ignore_case = true, value_name = "MODE")]
     pub wrap_v: Option<WrapMode>,
     /// Keep the fraction of texels with alpha >= T equal to level 0's at every level.
     #[arg(long, value_name = "T")]
@@ -34,8 +34,8 @@ pub struct MipArgs {
     /// With --normal-map: store the vector length before renormalisation in alpha (Toksvig).
     #[arg(long)]
     pub normal_length: bool,
-    /// What alpha is: transparency (colour weighted by alpha) | data [default: transparency].
-    #[arg(long, value_name = "MODE")]
+    /// What alpha is [default: transparency].
+    #[arg(long, value_enum, ignore_case = true, value_name = "MODE")]
     pub alpha: Option<AlphaMode>,
     /// At most this many levels, level 0 included [default: down to 1x1].
     #[arg(long, value_name = "N")]

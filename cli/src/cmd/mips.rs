@@ -5,9 +5,9 @@
 //! 8-bit PNG and JPEG inputs run the 8-bit chain ([`kiln_bake::mip::generate_mips8`]: the bytes
 //! the float chain would give, without its float copies); 16-bit PNG and EXR the float chain.
 
+use super::common::CommonArgs;
 use super::mip_args::MipArgs;
 use crate::error::CliError;
-use crate::report::write_report;
 use kiln_bake::image::ColorSpace;
 use kiln_bake::io::image::{encode_png, encode_png8, read_pixels, BitDepth, Pixels};
 use kiln_bake::mip::{generate_mips8, generate_mips_owned, MipChain, MipChain8, MipLevelStats, MipOptions};
@@ -16,12 +16,13 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `kiln mips`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln mips [OPTIONS] <IMAGE> -o <OUT>")]
 pub struct Args {
     /// The image (PNG, JPEG or EXR).
     pub image: PathBuf,
     /// Output: a .ktx2 or .dds file, or a folder (trailing slash, existing folder, or no
     /// extension) that receives level_00.png, level_01.png, …
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Treat colour as sRGB-encoded (filtered in linear light, written as sRGB).
     #[arg(long, conflicts_with = "linear")]
@@ -33,9 +34,9 @@ pub struct Args {
     /// Mip-chain options.
     #[command(flatten)]
     pub mip: MipArgs,
-    /// Write a JSON report of the levels here.
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
+    /// --quiet, --json, --report (the summary lists every level).
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Where the chain goes.
@@ -173,38 +174,36 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
     };
     let (wrap_u, wrap_v) = options.resolved_wrap();
-    println!(
-        "{}: {} levels {}x{} → {}x{}, {} filter, wrap {}/{}, {} ({written})",
-        args.output.display(),
-        levels,
-        width,
-        height,
-        last.0,
-        last.1,
-        options.filter,
-        wrap_u,
-        wrap_v,
-        if space == ColorSpace::Srgb { "sRGB" } else { "linear" },
-    );
-    if let Some(report) = &args.report {
-        let value = serde_json::json!({
-            "input": args.image.display().to_string(),
-            "output": args.output.display().to_string(),
-            "width": width,
-            "height": height,
-            "channels": channels,
-            "color_space": if space == ColorSpace::Srgb { "srgb" } else { "linear" },
-            "options": options,
-            "wrap_u": wrap_u,
-            "wrap_v": wrap_v,
-            "coverage_mask": args.mip.coverage_mask.as_ref().map(|p| p.display().to_string()),
-            "written": written,
-            "levels": chain.stats(),
-            "seconds": start.elapsed().as_secs_f64(),
-        });
-        write_report(report, &value)?;
-    }
-    Ok(())
+    let summary = serde_json::json!({
+        "input": args.image.display().to_string(),
+        "output": args.output.display().to_string(),
+        "width": width,
+        "height": height,
+        "channels": channels,
+        "color_space": if space == ColorSpace::Srgb { "srgb" } else { "linear" },
+        "options": options,
+        "wrap_u": wrap_u,
+        "wrap_v": wrap_v,
+        "coverage_mask": args.mip.coverage_mask.as_ref().map(|p| p.display().to_string()),
+        "written": written,
+        "levels": chain.stats(),
+        "seconds": start.elapsed().as_secs_f64(),
+    });
+    args.common.finish(&summary, || {
+        println!(
+            "{}: {} levels {}x{} → {}x{}, {} filter, wrap {}/{}, {} ({written})",
+            args.output.display(),
+            levels,
+            width,
+            height,
+            last.0,
+            last.1,
+            options.filter,
+            wrap_u,
+            wrap_v,
+            if space == ColorSpace::Srgb { "sRGB" } else { "linear" },
+        )
+    })
 }
 
 /// Encodes every level first, then writes them, so a failed encode leaves no files behind.

@@ -1,9 +1,10 @@
-//! One module per subcommand: its clap `Args` and its `run`.
+//! One module per subcommand: its clap `Args` and its `run`; `common` holds the flags they share.
 
 pub mod ao;
 pub mod atlas;
 pub mod bake;
 pub mod check;
+pub mod common;
 pub mod compress;
 pub mod config;
 pub mod decode;

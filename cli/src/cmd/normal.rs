@@ -2,6 +2,7 @@
 //! object-space) normal map of a high-poly mesh onto a low-poly mesh's UVs, with optional height
 //! map, miss mask and JSON report. The algorithm is `kiln_bake::normal`.
 
+use crate::cmd::common::{CommonArgs, MemoryArgs};
 use crate::error::CliError;
 use clap::builder::TypedValueParser as _;
 use kiln_bake::image::Image;
@@ -10,27 +11,9 @@ use kiln_bake::io::mesh::read_mesh;
 use kiln_bake::normal::{bake_normal_map, HitSelection, NormalBakeOptions, NormalBakeStats, RayNormals};
 use std::path::{Path, PathBuf};
 
-/// Which hit a ray keeps (`--hit`).
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum HitArg {
-    /// The hit nearest to the ray origin at the front of the window or on the cage (Blender).
-    FirstFromCage,
-    /// The hit nearest to the low surface, looking both ways.
-    Nearest,
-}
-
-/// Which low normal the rays follow (`--ray-normals`).
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum RayNormalsArg {
-    /// The interpolated shading normal (split at hard edges).
-    Interpolated,
-    /// The normal averaged over every corner at a position: continuous rays across hard edges,
-    /// as xNormal's and Substance's "average normals" and Blender's smooth faces with sharp edges.
-    Averaged,
-}
-
 /// Arguments of `kiln normal`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln normal [OPTIONS] --low <LOW> --high <HIGH> -o <OUT>")]
 pub struct Args {
     /// Low-poly mesh with UVs (.glb, .gltf, .obj); normals and MikkTSpace tangents are computed
     /// when absent.
@@ -40,7 +23,7 @@ pub struct Args {
     #[arg(long)]
     pub high: PathBuf,
     /// Output normal map (.png, or .exr for float).
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Map width and height in texels.
     #[arg(long, default_value_t = 1024)]
@@ -85,25 +68,21 @@ pub struct Args {
     #[arg(long)]
     pub ignore_backfaces: bool,
     /// Which hit a ray keeps.
-    #[arg(long, value_enum, default_value = "first-from-cage")]
-    pub hit: HitArg,
+    #[arg(long, value_enum, default_value_t)]
+    pub hit: HitSelection,
     /// Which low normal the rays follow (ignored with --cage).
-    #[arg(long, value_enum, default_value = "interpolated")]
-    pub ray_normals: RayNormalsArg,
+    #[arg(long, value_enum, default_value_t)]
+    pub ray_normals: RayNormals,
     /// Colour of texels where every sample missed, as `r,g,b` (0-255) or `#rrggbb`; default:
     /// keep the low normal.
     #[arg(long)]
     pub miss_color: Option<String>,
-    /// Refuse bakes whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
-    /// default: 3/4 of the machine's available memory (see `memory.rs`).
-    #[arg(long)]
-    pub max_memory: Option<String>,
-    /// Write a JSON report here.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// Print nothing on success.
-    #[arg(long)]
-    pub quiet: bool,
+    /// --max-memory.
+    #[command(flatten)]
+    pub memory: MemoryArgs,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Parses `r,g,b` (0-255 each) or `#rrggbb` into [0, 1] components.
@@ -176,7 +155,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             kiln_bake::raster::MAX_RESOLUTION
         )));
     }
-    let max_memory = crate::memory::limit(args.max_memory.as_deref())?;
+    let max_memory = args.memory.limit()?;
     let low = read_mesh(&args.low)?;
     if low.uvs.is_none() {
         return Err(CliError::file(&args.low, "the low mesh has no UVs (run `kiln atlas` first)"));
@@ -232,14 +211,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         height_map: args.height.is_some(),
         match_by_name: args.match_by_name,
         ignore_backfaces: args.ignore_backfaces,
-        hit_selection: match args.hit {
-            HitArg::FirstFromCage => HitSelection::FirstFromCage,
-            HitArg::Nearest => HitSelection::NearestToSurface,
-        },
-        ray_normals: match args.ray_normals {
-            RayNormalsArg::Interpolated => RayNormals::Interpolated,
-            RayNormalsArg::Averaged => RayNormals::Averaged,
-        },
+        hit_selection: args.hit,
+        ray_normals: args.ray_normals,
         miss_color,
         dilate: args.dilate,
     };
@@ -260,26 +233,21 @@ pub fn run(args: Args) -> Result<(), CliError> {
         kiln_bake::io::write_atomic(path, bytes)?;
     }
     let s = &baked.stats;
-    if let Some(report) = &args.report {
-        let show = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
-        crate::report::write_report(
-            report,
-            &Report {
-                command: "normal",
-                low: args.low.display().to_string(),
-                high: args.high.display().to_string(),
-                cage: show(&args.cage),
-                output: args.output.display().to_string(),
-                height_map: show(&args.height),
-                miss_mask: show(&args.miss_mask),
-                bits: args.bits,
-                low_geometry: crate::geometry::survey(&low),
-                high_geometry: crate::geometry::survey(&high),
-                stats: s,
-            },
-        )?;
-    }
-    if !args.quiet {
+    let show = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+    let report = Report {
+        command: "normal",
+        low: args.low.display().to_string(),
+        high: args.high.display().to_string(),
+        cage: show(&args.cage),
+        output: args.output.display().to_string(),
+        height_map: show(&args.height),
+        miss_mask: show(&args.miss_mask),
+        bits: args.bits,
+        low_geometry: crate::geometry::survey(&low),
+        high_geometry: crate::geometry::survey(&high),
+        stats: s,
+    };
+    args.common.finish(&report, || {
         println!(
             "kiln normal: {} {}x{} {} space, {} texels, {} missed ({:.3}%), {} spp, window +{:.4}/-{:.4} ({}), {:.3} s",
             args.output.display(),
@@ -294,9 +262,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
             s.max_back,
             s.window_source,
             s.bake_seconds
-        );
-    }
-    Ok(())
+        )
+    })
 }
 
 #[cfg(test)]

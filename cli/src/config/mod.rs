@@ -14,7 +14,7 @@ pub mod schema;
 use crate::error::CliError;
 use kiln_bake::mip::MipOptions;
 use resolved::*;
-use schema::{Format, Layer, MeshFormat, Quality, Role, SCHEMA_VERSION};
+use schema::{Layer, MeshFormat, Quality, Role, TextureFormat, SCHEMA_VERSION};
 use std::path::{Component, Path, PathBuf};
 
 /// The suffix that marks an asset config.
@@ -289,11 +289,11 @@ pub fn role_space(role: Role) -> Space {
 }
 
 /// The default compressed format of a role.
-pub fn role_format(role: Role) -> Format {
+pub fn role_format(role: Role) -> TextureFormat {
     match role {
-        Role::Albedo | Role::Emissive | Role::Orm => Format::Bc7,
-        Role::Normal => Format::Bc5,
-        Role::Mask | Role::Height | Role::Ao | Role::Roughness | Role::Metallic => Format::Bc4,
+        Role::Albedo | Role::Emissive | Role::Orm => TextureFormat::Bc7,
+        Role::Normal => TextureFormat::Bc5,
+        Role::Mask | Role::Height | Role::Ao | Role::Roughness | Role::Metallic => TextureFormat::Bc4,
     }
 }
 
@@ -333,10 +333,10 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
     let global_mips = layer.mips.as_ref();
     let m = layer.maps.clone().unwrap_or_default();
     let map_res = m.resolution.unwrap_or(atlas.resolution);
-    let encode = |format: Option<Format>,
+    let encode = |format: Option<TextureFormat>,
                   quality: Option<Quality>,
                   mips: Option<&schema::MipsLayer>,
-                  default: Format,
+                  default: TextureFormat,
                   normal: bool| Encode {
         color_space: Space::Linear,
         format: format.unwrap_or(default),
@@ -349,7 +349,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
         noise_threshold: l.noise_threshold.unwrap_or(kiln_bake::ao::DEFAULT_NOISE_THRESHOLD),
         max_distance: l.max_distance,
         dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
-        encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc4, false),
+        encode: encode(l.format, l.quality, l.mips.as_ref(), TextureFormat::Bc4, false),
     });
     let normal = m.normal.filter(|l| l.enabled != Some(false)).map(|l| NormalMap {
         resolution: l.resolution.unwrap_or(map_res),
@@ -359,14 +359,14 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, CliError> {
         samples_per_texel: l.samples_per_texel.unwrap_or(1),
         match_by_name: l.match_by_name.unwrap_or(false),
         ignore_backfaces: l.ignore_backfaces.unwrap_or(false),
-        hit: l.hit.unwrap_or(schema::Hit::FirstFromCage),
+        hit: l.hit.unwrap_or_default(),
         ray_normals: l.ray_normals.unwrap_or_default(),
         dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
-        encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc5, true),
+        encode: encode(l.format, l.quality, l.mips.as_ref(), TextureFormat::Bc5, true),
     });
     let height = m.height.filter(|l| l.enabled != Some(false)).map(|l| HeightMap {
         resolution: normal.as_ref().map_or(map_res, |n| n.resolution),
-        encode: encode(l.format, l.quality, l.mips.as_ref(), Format::Bc4, false),
+        encode: encode(l.format, l.quality, l.mips.as_ref(), TextureFormat::Bc4, false),
     });
     if (normal.is_some() || height.is_some()) && inputs.high.is_none() {
         return Err(missing(
@@ -499,8 +499,8 @@ pub fn override_gates(base: Gates, specs: &[String], file: &Path) -> Result<Gate
 
 /// A normal map needs two channels (BC5, or BC1/BC3/BC7 for three); a one-channel format
 /// would drop the vector.
-fn check_format_fits(file: &Path, key: &str, format: Format, normal: bool) -> Result<(), CliError> {
-    if normal && format == Format::Bc4 {
+fn check_format_fits(file: &Path, key: &str, format: TextureFormat, normal: bool) -> Result<(), CliError> {
+    if normal && format == TextureFormat::Bc4 {
         return Err(CliError::file(
             file,
             format!("`{key}` = bc4 keeps one channel; a normal map needs bc5 (or bc7)"),

@@ -2,7 +2,7 @@
 //! the asset's own `*.bake.toml` folder (or absolute). This is what `kiln config` prints, what
 //! the content hash covers and what `kiln bake` runs.
 
-use super::schema::{Container, Format, Hit, MeshFormat, Quality, RayNormals, Role};
+use super::schema::{Container, HitSelection, MeshFormat, Quality, RayNormals, Role, TextureFormat};
 use kiln_bake::mip::MipOptions;
 use kiln_bake::ColorSpace;
 use serde::{Deserialize, Serialize};
@@ -113,7 +113,7 @@ pub struct NormalMap {
     /// Ignore back faces of the high mesh.
     pub ignore_backfaces: bool,
     /// Hit selection rule.
-    pub hit: Hit,
+    pub hit: HitSelection,
     /// Which low normal the rays follow.
     pub ray_normals: RayNormals,
     /// Dilation in texels.
@@ -156,7 +156,7 @@ pub struct Encode {
     /// Transfer function, fixed by the role.
     pub color_space: Space,
     /// BC format.
-    pub format: Format,
+    pub format: TextureFormat,
     /// Encoder quality.
     pub quality: Quality,
     /// Mip chain (`levels = 1`: none).

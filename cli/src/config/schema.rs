@@ -7,10 +7,14 @@
 //! `deserialize_with` helpers below), so a bad value is reported at its own line and column too.
 //!
 //! Names follow the CLI: a TOML key is the flag of the matching subcommand with `-` → `_`
-//! (`--max-distance` ↔ `max_distance`, `--samples-per-texel` ↔ `samples_per_texel`).
+//! (`--max-distance` ↔ `max_distance`, `--samples-per-texel` ↔ `samples_per_texel`), and the
+//! values of an enum key are the library's own enums (the ones the CLI's flags parse too), so
+//! each setting's spellings are written once.
 
+pub use kiln_bake::bc::Quality;
 pub use kiln_bake::mip::{AlphaMode, MipFilter, MipOptions, WrapMode};
-pub use kiln_bake::normal::RayNormals;
+pub use kiln_bake::normal::{HitSelection, RayNormals};
+pub use kiln_bake::texture::TextureFormat;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
 
@@ -117,7 +121,8 @@ pub struct AoLayer {
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
     /// Compressed format (default: bc4).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
@@ -149,7 +154,7 @@ pub struct NormalLayer {
     /// Rays ignore back faces of the high mesh.
     pub ignore_backfaces: Option<bool>,
     /// Which hit a ray keeps: `first_from_cage` (default; Blender's rule) or `nearest`.
-    pub hit: Option<Hit>,
+    pub hit: Option<HitSelection>,
     /// Which low normal the rays follow: `interpolated` (default) or `averaged` (continuous
     /// rays across hard edges); no effect with a cage.
     pub ray_normals: Option<RayNormals>,
@@ -157,21 +162,12 @@ pub struct NormalLayer {
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
     /// Compressed format (default: bc5).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
     pub mips: Option<MipsLayer>,
-}
-
-/// `[maps.normal] hit`: which high-poly hit a ray keeps (`kiln normal --hit`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Hit {
-    /// The hit nearest to the ray origin at the front of the window or on the cage (Blender).
-    FirstFromCage,
-    /// The hit nearest to the low surface, looking both ways.
-    Nearest,
 }
 
 /// `[maps.height]`: written from the normal baker's rays.
@@ -181,7 +177,8 @@ pub struct HeightLayer {
     /// Set false to switch off a map enabled by a `kiln.toml`.
     pub enabled: Option<bool>,
     /// Compressed format (default: bc4).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
@@ -199,7 +196,8 @@ pub struct TextureLayer {
     /// What the texture is; fixes its colour space, mip filter and default format.
     pub role: Option<Role>,
     /// Compressed format (default: from the role).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this texture (default: `[mips]`, then the role).
@@ -371,47 +369,6 @@ pub enum Role {
     Metallic,
 }
 
-/// Block-compressed formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Format {
-    /// RGB (+1-bit alpha), 4 bpp.
-    Bc1,
-    /// RGBA, 8 bpp.
-    Bc3,
-    /// One channel, 4 bpp.
-    Bc4,
-    /// Two channels, 8 bpp.
-    Bc5,
-    /// RGB(A), 8 bpp, best quality.
-    Bc7,
-}
-
-impl Format {
-    /// The TOML/CLI name (`bc1` … `bc7`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Format::Bc1 => "bc1",
-            Format::Bc3 => "bc3",
-            Format::Bc4 => "bc4",
-            Format::Bc5 => "bc5",
-            Format::Bc7 => "bc7",
-        }
-    }
-}
-
-/// Encoder effort.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Quality {
-    /// Fastest.
-    Fast,
-    /// The default trade-off.
-    Normal,
-    /// Exhaustive search.
-    Best,
-}
-
 /// Texture container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -443,6 +400,17 @@ where
     } else {
         Err(serde::de::Error::custom(format!("invalid value {v}: expected {expected}")))
     }
+}
+
+/// A block-compressed [`TextureFormat`] by name (`bc1` … `bc7`); the uncompressed ones are not
+/// a `format` a config can ask for.
+fn block_format<'de, D: Deserializer<'de>>(d: D) -> Result<Option<TextureFormat>, D::Error> {
+    let name = String::deserialize(d)?;
+    TextureFormat::from_name(&name).filter(|f| f.is_block_compressed()).map(Some).ok_or_else(|| {
+        let names: Vec<&str> =
+            TextureFormat::ALL.iter().filter(|f| f.is_block_compressed()).map(|f| f.name()).collect();
+        serde::de::Error::custom(format!("unknown format `{name}`, expected one of {}", names.join(", ")))
+    })
 }
 
 fn schema_version<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
