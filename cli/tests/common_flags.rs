@@ -23,9 +23,15 @@ fn cases() -> Vec<Case> {
         c("atlas", &["atlas", "crate_low.obj", "-o", "low.glb", "--resolution", "64"]),
         c("info", &["info", "low.glb"]),
         c("ao", &["ao", "low.glb", "-o", "ao.png", "--resolution", "32", "--samples", "4"]),
-        c("normal", &["normal", "--low", "low.glb", "--high", "crate_high.glb", "-o", "n.png", "--resolution", "32"]),
+        c(
+            "normal",
+            &["normal", "--low", "low.glb", "--high", "crate_high.glb", "-o", "n.png", "--resolution", "32"],
+        ),
         c("mips", &["mips", "wood_albedo.png", "-o", "mips.ktx2", "--levels", "3"]),
-        c("compress", &["compress", "wood_albedo.png", "-o", "w.dds", "--format", "bc1", "--quality", "fast"]),
+        c(
+            "compress",
+            &["compress", "wood_albedo.png", "-o", "w.dds", "--format", "bc1", "--quality", "fast"],
+        ),
         c("decode", &["decode", "w.dds", "-o", "d.png"]),
         c("config", &["config", "a.bake.toml"]),
         c("bake", &["bake", "a.bake.toml", "--out", "build", "--force"]),
@@ -40,7 +46,7 @@ fn setup(dir: &Path) {
     write(
         dir,
         "a.bake.toml",
-        "schema = 1\n[inputs]\nlow = \"crate_low.obj\"\n[atlas]\nresolution = 32\n[maps.ao]\nsamples = 4\n",
+        "schema = 1\n[inputs]\nlow = \"crate_low.obj\"\n[atlas]\nresolution = 128\n[maps]\nresolution = 32\n[maps.ao]\nsamples = 4\n",
     );
 }
 

@@ -456,3 +456,119 @@ fn unit_f32<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
 fn percent<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
     checked(d, |v: &f32| (0.0..=100.0).contains(v), "a percentage from 0 to 100")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The keys of a table, from its serialised default (every field is an `Option`, so every
+    /// key is present, as `null`).
+    fn keys<T: Serialize + Default>() -> Vec<String> {
+        match serde_json::to_value(T::default()).unwrap() {
+            serde_json::Value::Object(m) => m.keys().cloned().collect(),
+            other => panic!("not a table: {other}"),
+        }
+    }
+
+    /// The long flags of a subcommand's `Args`.
+    fn flags<A: clap::Args>() -> Vec<String> {
+        A::augment_args(clap::Command::new("kiln"))
+            .get_arguments()
+            .filter_map(|a| a.get_long().map(str::to_string))
+            .collect()
+    }
+
+    /// One name for one knob: a key of a table that configures a subcommand's work is that
+    /// subcommand's flag with `-` → `_` (`max_front` ↔ `--max-front`).
+    #[test]
+    fn table_keys_are_the_flags_of_their_subcommand() {
+        use crate::cmd;
+        // Keys that are not a flag there: switches of the config itself, and the encoding of a map
+        // (`kiln compress`'s flags, checked below).
+        let config_only = ["enabled", "use_existing_uvs", "format", "quality", "mips"];
+        let cases = [
+            ("[atlas] / kiln atlas", keys::<AtlasLayer>(), flags::<cmd::atlas::Args>()),
+            ("[maps.ao] / kiln ao", keys::<AoLayer>(), flags::<cmd::ao::Args>()),
+            ("[maps.normal] / kiln normal", keys::<NormalLayer>(), flags::<cmd::normal::Args>()),
+            ("[mips] / kiln mips", keys::<MipsLayer>(), flags::<cmd::mips::Args>()),
+        ];
+        for (what, keys, flags) in cases {
+            for key in keys.iter().filter(|k| !config_only.contains(&k.as_str())) {
+                assert!(flags.contains(&key.replace('_', "-")), "{what}: `{key}` is no flag");
+            }
+        }
+        let compress = flags::<cmd::compress::Args>();
+        for key in ["format", "quality"] {
+            assert!(compress.contains(&key.to_string()), "kiln compress --{key}");
+        }
+    }
+
+    /// The library enums are the values of the enum keys, with the spellings the schema has
+    /// always read; a bad value names the allowed ones.
+    #[test]
+    fn enum_keys_read_the_library_enums() {
+        let n: NormalLayer = toml::from_str("hit = \"nearest\"\nray_normals = \"averaged\"").unwrap();
+        assert_eq!(n.hit, Some(HitSelection::NearestToSurface));
+        assert_eq!(n.ray_normals, Some(RayNormals::Averaged));
+        let n: NormalLayer = toml::from_str("hit = \"first_from_cage\"").unwrap();
+        assert_eq!(n.hit, Some(HitSelection::FirstFromCage));
+        let e = toml::from_str::<NormalLayer>("hit = \"closest\"").unwrap_err().to_string();
+        assert!(e.contains("first_from_cage") && e.contains("nearest"), "{e}");
+
+        let t: TextureLayer = toml::from_str("format = \"bc5\"\nquality = \"best\"").unwrap();
+        assert_eq!((t.format, t.quality), (Some(TextureFormat::Bc5), Some(Quality::Best)));
+        for bad in ["rgba8", "bc2"] {
+            let e = toml::from_str::<TextureLayer>(&format!("format = \"{bad}\"")).unwrap_err().to_string();
+            assert!(e.contains(bad) && e.contains("bc1, bc3, bc4, bc5, bc7"), "{e}");
+        }
+        let e = toml::from_str::<TextureLayer>("quality = \"max\"").unwrap_err().to_string();
+        assert!(e.contains("fast") && e.contains("best"), "{e}");
+        // Serialised as read, so `kiln config` output reads back.
+        let text =
+            toml::to_string(&NormalLayer { hit: Some(HitSelection::NearestToSurface), ..Default::default() });
+        assert_eq!(text.unwrap().trim(), "hit = \"nearest\"");
+    }
+
+    /// The example in `docs/config.md` is a valid layer (its commented-out keys too), and it shows
+    /// every key of every table.
+    #[test]
+    fn the_documented_schema_is_the_schema() {
+        let page = include_str!("../../../docs/config.md");
+        let start = page.find("```toml\n").expect("docs/config.md has a ```toml example") + 8;
+        let end = start + page[start..].find("```").unwrap();
+        let uncommented: String = page[start..end]
+            .lines()
+            .map(|l| match l.strip_prefix("# ") {
+                Some(rest)
+                    if rest
+                        .split_once(" = ")
+                        .is_some_and(|(k, _)| k.chars().all(|c| c.is_ascii_lowercase() || c == '_')) =>
+                {
+                    rest
+                }
+                _ => l,
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let layer: Layer = toml::from_str(&uncommented).unwrap_or_else(|e| panic!("docs/config.md: {e}"));
+        // Every key present, except in the per-map and per-texture `mips` overrides (the same
+        // table as `[mips]`, shown in part).
+        fn nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+            match v {
+                serde_json::Value::Null => out.push(path.to_string()),
+                serde_json::Value::Object(m) => {
+                    for (k, v) in m {
+                        if !(k == "mips" && !path.is_empty()) {
+                            nulls(v, &format!("{path}.{k}"), out);
+                        }
+                    }
+                }
+                serde_json::Value::Array(a) => a.iter().for_each(|v| nulls(v, path, out)),
+                _ => {}
+            }
+        }
+        let mut missing = Vec::new();
+        nulls(&serde_json::to_value(&layer).unwrap(), "", &mut missing);
+        assert!(missing.is_empty(), "docs/config.md's example lacks {missing:?}");
+    }
+}
