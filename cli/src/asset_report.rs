@@ -1,5 +1,5 @@
 //! The per-asset bake report (`<out>/<name>/report.json`): what was baked, the measured figures
-//! and the gate results. `kiln check --report` reads it back; `report.html` renders it.
+//! and the gate results. `kiln check <report.json>` reads it back; `report.html` renders it.
 //! Fields are snake_case; times in seconds, sizes in texels, angles in degrees, PSNR in dB.
 
 use crate::config::resolved::Gates;
@@ -39,7 +39,7 @@ pub struct AssetReport {
     pub geometry: Option<InputGeometry>,
     /// Non-fatal problems, one line each.
     pub warnings: Vec<String>,
-    /// The resolved `[gates]` of the config at bake time (what `kiln check --report` applies).
+    /// The resolved `[gates]` of the config at bake time (what `kiln check <report.json>` applies).
     pub gate_config: Option<Gates>,
     /// Gate results at bake time (`kiln check` re-evaluates them from the files).
     pub gates: Vec<GateResult>,

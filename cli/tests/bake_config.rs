@@ -182,9 +182,9 @@ fn roles_fix_colour_space_and_default_format() {
 }
 
 #[test]
-fn readme_schema_example_is_a_valid_config() {
-    let readme = std::fs::read_to_string(fixtures().join("../README.md")).unwrap();
-    let section = readme.split("#### The config schema").nth(1).expect("README has the schema section");
+fn documented_schema_example_is_a_valid_config() {
+    let page = std::fs::read_to_string(fixtures().join("../docs/config.md")).unwrap();
+    let section = page.split("## The config schema").nth(1).expect("docs/config.md has the schema section");
     let example = section.split("```toml\n").nth(1).unwrap().split("```").next().unwrap();
     let dir = scratch("readme");
     write(&dir, "crate.bake.toml", example);

@@ -11,12 +11,12 @@ use std::path::PathBuf;
 pub struct Args {
     /// The asset config (`*.bake.toml`).
     pub file: PathBuf,
-    /// --quiet, --json (the config as JSON instead of TOML), --report.
-    #[command(flatten)]
-    pub common: CommonArgs,
     /// Override a gate, as `kiln check` does (`--gate atlas.min_utilization=0.6`).
     #[arg(long = "gate", value_name = "NAME=VALUE")]
     pub gates: Vec<String>,
+    /// --quiet, --json (the config as JSON instead of TOML), --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln config`.
