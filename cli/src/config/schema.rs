@@ -558,7 +558,7 @@ mod tests {
                 serde_json::Value::Null => out.push(path.to_string()),
                 serde_json::Value::Object(m) => {
                     for (k, v) in m {
-                        if !(k == "mips" && !path.is_empty()) {
+                        if k != "mips" || path.is_empty() {
                             nulls(v, &format!("{path}.{k}"), out);
                         }
                     }
