@@ -8,6 +8,7 @@
 use crate::error::CliError;
 use crate::report::write_report;
 use serde::Serialize;
+use std::io::Write as _;
 use std::path::PathBuf;
 
 /// Output flags shared by every subcommand.
@@ -34,7 +35,8 @@ impl CommonArgs {
         if self.json {
             let text = serde_json::to_string_pretty(summary)
                 .map_err(|e| CliError::Usage(format!("cannot serialise the summary: {e}")))?;
-            println!("{text}");
+            // A reader that stops early (`| head`) is not an error of ours; `println!` would panic.
+            let _ = writeln!(std::io::stdout(), "{text}");
         } else if !self.quiet {
             print_text();
         }
