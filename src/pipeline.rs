@@ -8,7 +8,7 @@
 //! float copy, and the baked maps' coverage goes to the mip chain as the bakers give it.
 
 use crate::config::resolved::Encode;
-use crate::config::schema::{Container, Format, Quality};
+use crate::config::schema::Container;
 use crate::config::Asset;
 use crate::error::Error;
 use crate::html::Picture;
@@ -19,7 +19,7 @@ use kiln_bake::io::mesh::{load_mesh, MeshExtras};
 use kiln_bake::mesh::Mesh;
 use kiln_bake::metrics;
 use kiln_bake::mip::Coverage;
-use kiln_bake::texture::{Texture, TextureFormat};
+use kiln_bake::texture::Texture;
 use kiln_bake::{Image, Image8};
 use std::path::Path;
 use std::time::Instant;
@@ -162,7 +162,7 @@ impl Run<'_> {
             .map_err(|e| self.failed(name, "mips", e))?;
         let mips_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let tex = kiln_bake::bc::compress(&chain.levels, texture_format(enc.format), encode_options(enc))
+        let tex = kiln_bake::bc::compress(&chain.levels, enc.format, encode_options(enc))
             .map_err(|e| self.failed(name, "compress", e))?;
         let encode_seconds = t.elapsed().as_secs_f64();
         let decoded0 = tex.level_image(0)?;
@@ -188,7 +188,7 @@ impl Run<'_> {
             .map_err(|e| self.failed(name, "mips", e))?;
         let mips_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let tex = kiln_bake::bc::compress8(&chain.levels, texture_format(enc.format), encode_options(enc))
+        let tex = kiln_bake::bc::compress8(&chain.levels, enc.format, encode_options(enc))
             .map_err(|e| self.failed(name, "compress", e))?;
         let encode_seconds = t.elapsed().as_secs_f64();
         let decoded0 = tex.level_image(0)?;
@@ -440,10 +440,7 @@ pub fn normal_options(c: &crate::config::resolved::AssetConfig) -> kiln_bake::no
             o.samples_per_texel = n.samples_per_texel;
             o.match_by_name = n.match_by_name;
             o.ignore_backfaces = n.ignore_backfaces;
-            o.hit_selection = match n.hit {
-                crate::config::schema::Hit::FirstFromCage => kiln_bake::normal::HitSelection::FirstFromCage,
-                crate::config::schema::Hit::Nearest => kiln_bake::normal::HitSelection::NearestToSurface,
-            };
+            o.hit_selection = n.hit;
             o.ray_normals = n.ray_normals;
             o.dilate = n.dilate;
         }
@@ -496,26 +493,8 @@ fn normal_and_height(r: &mut Run, low: &Mesh, high: &Mesh, cage: Option<&Mesh>) 
     Ok(())
 }
 
-fn texture_format(f: Format) -> TextureFormat {
-    match f {
-        Format::Bc1 => TextureFormat::Bc1,
-        Format::Bc3 => TextureFormat::Bc3,
-        Format::Bc4 => TextureFormat::Bc4,
-        Format::Bc5 => TextureFormat::Bc5,
-        Format::Bc7 => TextureFormat::Bc7,
-    }
-}
-
-fn bc_quality(q: Quality) -> kiln_bake::bc::Quality {
-    match q {
-        Quality::Fast => kiln_bake::bc::Quality::Fast,
-        Quality::Normal => kiln_bake::bc::Quality::Normal,
-        Quality::Best => kiln_bake::bc::Quality::Best,
-    }
-}
-
 fn encode_options(enc: &Encode) -> EncodeOptions {
-    EncodeOptions { quality: bc_quality(enc.quality), alpha_cutoff: None }
+    EncodeOptions { quality: enc.quality, alpha_cutoff: None }
 }
 
 /// Mean angle between the decoded and the source normal map (a two-channel map's z rebuilt).

@@ -7,10 +7,14 @@
 //! `deserialize_with` helpers below), so a bad value is reported at its own line and column too.
 //!
 //! Names follow the CLI: a TOML key is the flag of the matching subcommand with `-` → `_`
-//! (`--max-distance` ↔ `max_distance`, `--samples-per-texel` ↔ `samples_per_texel`).
+//! (`--max-distance` ↔ `max_distance`, `--samples-per-texel` ↔ `samples_per_texel`), and the
+//! values of an enum key are the library's own enums (the ones the CLI's flags parse too), so
+//! each setting's spellings are written once.
 
+pub use kiln_bake::bc::Quality;
 pub use kiln_bake::mip::{AlphaMode, MipFilter, MipOptions, WrapMode};
-pub use kiln_bake::normal::RayNormals;
+pub use kiln_bake::normal::{HitSelection, RayNormals};
+pub use kiln_bake::texture::TextureFormat;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
 
@@ -117,7 +121,8 @@ pub struct AoLayer {
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
     /// Compressed format (default: bc4).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
@@ -149,7 +154,7 @@ pub struct NormalLayer {
     /// Rays ignore back faces of the high mesh.
     pub ignore_backfaces: Option<bool>,
     /// Which hit a ray keeps: `first_from_cage` (default; Blender's rule) or `nearest`.
-    pub hit: Option<Hit>,
+    pub hit: Option<HitSelection>,
     /// Which low normal the rays follow: `interpolated` (default) or `averaged` (continuous
     /// rays across hard edges); no effect with a cage.
     pub ray_normals: Option<RayNormals>,
@@ -157,21 +162,12 @@ pub struct NormalLayer {
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
     /// Compressed format (default: bc5).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
     pub mips: Option<MipsLayer>,
-}
-
-/// `[maps.normal] hit`: which high-poly hit a ray keeps (`kiln normal --hit`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Hit {
-    /// The hit nearest to the ray origin at the front of the window or on the cage (Blender).
-    FirstFromCage,
-    /// The hit nearest to the low surface, looking both ways.
-    Nearest,
 }
 
 /// `[maps.height]`: written from the normal baker's rays.
@@ -181,7 +177,8 @@ pub struct HeightLayer {
     /// Set false to switch off a map enabled by a `kiln.toml`.
     pub enabled: Option<bool>,
     /// Compressed format (default: bc4).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this map (default: `[mips]`).
@@ -199,7 +196,8 @@ pub struct TextureLayer {
     /// What the texture is; fixes its colour space, mip filter and default format.
     pub role: Option<Role>,
     /// Compressed format (default: from the role).
-    pub format: Option<Format>,
+    #[serde(deserialize_with = "block_format", default)]
+    pub format: Option<TextureFormat>,
     /// Encoder quality.
     pub quality: Option<Quality>,
     /// Mip settings for this texture (default: `[mips]`, then the role).
@@ -371,47 +369,6 @@ pub enum Role {
     Metallic,
 }
 
-/// Block-compressed formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Format {
-    /// RGB (+1-bit alpha), 4 bpp.
-    Bc1,
-    /// RGBA, 8 bpp.
-    Bc3,
-    /// One channel, 4 bpp.
-    Bc4,
-    /// Two channels, 8 bpp.
-    Bc5,
-    /// RGB(A), 8 bpp, best quality.
-    Bc7,
-}
-
-impl Format {
-    /// The TOML/CLI name (`bc1` … `bc7`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Format::Bc1 => "bc1",
-            Format::Bc3 => "bc3",
-            Format::Bc4 => "bc4",
-            Format::Bc5 => "bc5",
-            Format::Bc7 => "bc7",
-        }
-    }
-}
-
-/// Encoder effort.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Quality {
-    /// Fastest.
-    Fast,
-    /// The default trade-off.
-    Normal,
-    /// Exhaustive search.
-    Best,
-}
-
 /// Texture container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -443,6 +400,17 @@ where
     } else {
         Err(serde::de::Error::custom(format!("invalid value {v}: expected {expected}")))
     }
+}
+
+/// A block-compressed [`TextureFormat`] by name (`bc1` … `bc7`); the uncompressed ones are not
+/// a `format` a config can ask for.
+fn block_format<'de, D: Deserializer<'de>>(d: D) -> Result<Option<TextureFormat>, D::Error> {
+    let name = String::deserialize(d)?;
+    TextureFormat::from_name(&name).filter(|f| f.is_block_compressed()).map(Some).ok_or_else(|| {
+        let names: Vec<&str> =
+            TextureFormat::ALL.iter().filter(|f| f.is_block_compressed()).map(|f| f.name()).collect();
+        serde::de::Error::custom(format!("unknown format `{name}`, expected one of {}", names.join(", ")))
+    })
 }
 
 fn schema_version<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
@@ -487,4 +455,78 @@ fn unit_f32<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
 
 fn percent<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
     checked(d, |v: &f32| (0.0..=100.0).contains(v), "a percentage from 0 to 100")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The library enums are the values of the enum keys, with the spellings the schema has
+    /// always read; a bad value names the allowed ones.
+    #[test]
+    fn enum_keys_read_the_library_enums() {
+        let n: NormalLayer = toml::from_str("hit = \"nearest\"\nray_normals = \"averaged\"").unwrap();
+        assert_eq!(n.hit, Some(HitSelection::NearestToSurface));
+        assert_eq!(n.ray_normals, Some(RayNormals::Averaged));
+        let n: NormalLayer = toml::from_str("hit = \"first_from_cage\"").unwrap();
+        assert_eq!(n.hit, Some(HitSelection::FirstFromCage));
+        let e = toml::from_str::<NormalLayer>("hit = \"closest\"").unwrap_err().to_string();
+        assert!(e.contains("first_from_cage") && e.contains("nearest"), "{e}");
+
+        let t: TextureLayer = toml::from_str("format = \"bc5\"\nquality = \"best\"").unwrap();
+        assert_eq!((t.format, t.quality), (Some(TextureFormat::Bc5), Some(Quality::Best)));
+        for bad in ["rgba8", "bc2"] {
+            let e = toml::from_str::<TextureLayer>(&format!("format = \"{bad}\"")).unwrap_err().to_string();
+            assert!(e.contains(bad) && e.contains("bc1, bc3, bc4, bc5, bc7"), "{e}");
+        }
+        let e = toml::from_str::<TextureLayer>("quality = \"max\"").unwrap_err().to_string();
+        assert!(e.contains("fast") && e.contains("best"), "{e}");
+        // Serialised as read, so `kiln config` output reads back.
+        let text =
+            toml::to_string(&NormalLayer { hit: Some(HitSelection::NearestToSurface), ..Default::default() });
+        assert_eq!(text.unwrap().trim(), "hit = \"nearest\"");
+    }
+
+    /// The example in `docs/config.md` is a valid layer (its commented-out keys too), and it shows
+    /// every key of every table.
+    #[test]
+    fn the_documented_schema_is_the_schema() {
+        let page = include_str!("../../docs/config.md");
+        let start = page.find("```toml\n").expect("docs/config.md has a ```toml example") + 8;
+        let end = start + page[start..].find("```").unwrap();
+        let uncommented: String = page[start..end]
+            .lines()
+            .map(|l| match l.strip_prefix("# ") {
+                Some(rest)
+                    if rest
+                        .split_once(" = ")
+                        .is_some_and(|(k, _)| k.chars().all(|c| c.is_ascii_lowercase() || c == '_')) =>
+                {
+                    rest
+                }
+                _ => l,
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let layer: Layer = toml::from_str(&uncommented).unwrap_or_else(|e| panic!("docs/config.md: {e}"));
+        // Every key present, except in the per-map and per-texture `mips` overrides (the same
+        // table as `[mips]`, shown in part).
+        fn nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+            match v {
+                serde_json::Value::Null => out.push(path.to_string()),
+                serde_json::Value::Object(m) => {
+                    for (k, v) in m {
+                        if k != "mips" || path.is_empty() {
+                            nulls(v, &format!("{path}.{k}"), out);
+                        }
+                    }
+                }
+                serde_json::Value::Array(a) => a.iter().for_each(|v| nulls(v, path, out)),
+                _ => {}
+            }
+        }
+        let mut missing = Vec::new();
+        nulls(&serde_json::to_value(&layer).unwrap(), "", &mut missing);
+        assert!(missing.is_empty(), "docs/config.md's example lacks {missing:?}");
+    }
 }

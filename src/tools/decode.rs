@@ -11,15 +11,27 @@ use kiln_bake::io::image::{write_image, BitDepth};
 use kiln_bake::texture::{Texture, TextureFormat};
 use std::path::Path;
 
-/// What was decoded.
-#[derive(Debug, Clone, Copy)]
+/// What was decoded (the `--json` / `--report` summary).
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct Summary {
+    /// The container read.
+    pub input: String,
+    /// The image written.
+    pub output: String,
     /// The texture's format.
     pub format: TextureFormat,
+    /// Whether the texture is stored sRGB-encoded.
+    pub srgb: bool,
+    /// The level decoded.
+    pub level: usize,
+    /// Levels in the texture.
+    pub levels: usize,
     /// The level's size.
     pub width: u32,
     /// The level's size.
     pub height: u32,
+    /// Channels written.
+    pub channels: u32,
 }
 
 /// Decodes `level` of `input` and writes it to `output`.
@@ -40,5 +52,15 @@ pub fn run(input: &Path, output: &Path, level: usize) -> Result<Summary, Error> 
         img
     };
     write_image(output, &img, BitDepth::Eight)?;
-    Ok(Summary { format: tex.format, width: img.width, height: img.height })
+    Ok(Summary {
+        input: input.display().to_string(),
+        output: output.display().to_string(),
+        format: tex.format,
+        srgb: tex.srgb,
+        level,
+        levels: tex.levels.len(),
+        width: img.width,
+        height: img.height,
+        channels: img.channels as u32,
+    })
 }

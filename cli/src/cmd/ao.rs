@@ -1,18 +1,19 @@
 //! `kiln ao <mesh-with-uvs> -o <ao.png|ao.exr>`: bake ambient occlusion into a texture (or, with
 //! `--per-vertex`, into the COLOR_0 of a glb). The work is [`kiln::tools::ao`].
 
+use crate::cmd::common::{CommonArgs, MemoryArgs};
 use crate::error::CliError;
 use crate::progress::BarMeter;
-use crate::report::write_report;
 use std::path::PathBuf;
 
 /// Arguments of `kiln ao`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln ao [OPTIONS] <MESH> -o <OUT>")]
 pub struct Args {
     /// The mesh to bake (glTF/glb or OBJ), with UVs unless `--per-vertex`.
     pub mesh: PathBuf,
     /// Output: `.png` or `.exr` (linear AO, 1 = unoccluded); `.glb` with `--per-vertex`.
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Texture width and height in texels.
     #[arg(long, default_value_t = 1024)]
@@ -40,16 +41,12 @@ pub struct Args {
     /// Bake AO per vertex into the COLOR_0 of a glb instead of a texture.
     #[arg(long)]
     pub per_vertex: bool,
-    /// Refuse bakes whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
-    /// default: 3/4 of the machine's available memory (see `memory.rs`).
-    #[arg(long)]
-    pub max_memory: Option<String>,
-    /// Write a JSON report here.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    /// --max-memory.
+    #[command(flatten)]
+    pub memory: MemoryArgs,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln ao`.
@@ -65,23 +62,21 @@ pub fn run(args: Args) -> Result<(), CliError> {
         occluders: args.occluders.clone(),
         dilate: args.dilate,
         per_vertex: args.per_vertex,
-        max_memory: kiln::memory::limit(args.max_memory.as_deref())?,
+        max_memory: args.memory.limit()?,
     };
-    let report = kiln::tools::ao::run(&request, &BarMeter::new("ao", args.quiet))?;
-    println!(
-        "{}: AO {} -> {}: {} rays in {:.2} s ({:.1} Mrays/s), mean AO {:.3}",
-        args.mesh.display(),
-        report.mode,
-        args.output.display(),
-        report.rays,
-        report.bake_seconds,
-        report.mrays_per_second,
-        report.mean_ao
-    );
-    if let Some(path) = &args.report {
-        write_report(path, &report)?;
-    }
-    Ok(())
+    let report = kiln::tools::ao::run(&request, &BarMeter::new("ao", args.common.no_progress()))?;
+    args.common.finish(&report, || {
+        println!(
+            "{}: AO {} -> {}: {} rays in {:.2} s ({:.1} Mrays/s), mean AO {:.3}",
+            args.mesh.display(),
+            report.mode,
+            args.output.display(),
+            report.rays,
+            report.bake_seconds,
+            report.mrays_per_second,
+            report.mean_ao
+        )
+    })
 }
 
 /// `--bits`: 8 or 16.

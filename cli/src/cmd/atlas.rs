@@ -3,6 +3,7 @@
 //! original TEXCOORD_0. Vertices are split along chart seams; faces keep their order (and names).
 //! The work is [`kiln::tools::atlas`].
 
+use crate::cmd::common::CommonArgs;
 use crate::error::CliError;
 use kiln::uv_atlas::UvSet;
 use kiln_atlas::AtlasOptions;
@@ -10,11 +11,12 @@ use std::path::PathBuf;
 
 /// Arguments of `kiln atlas`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln atlas [OPTIONS] <MESH> -o <OUT>")]
 pub struct Args {
     /// The mesh to unwrap (.obj, .gltf, .glb).
     pub mesh: PathBuf,
     /// Output mesh (.glb, or .obj for `--uv-set 0`).
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Atlas side in texels (the atlas is exactly this square).
     #[arg(long, default_value_t = 1024)]
@@ -37,9 +39,9 @@ pub struct Args {
     /// Also write a picture of the layout (PNG, `resolution` square).
     #[arg(long)]
     pub preview: Option<PathBuf>,
-    /// Write a JSON report here.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
+    /// --quiet, --json, --report.
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln atlas`.
@@ -59,11 +61,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
         preview: args.preview.clone(),
     };
     let summary = kiln::tools::atlas::run(&request)?;
-    if let Some(path) = &args.report {
-        crate::report::write_report(path, &summary.report)?;
-    }
     let s = &summary.stats;
-    println!(
+    args.common.finish(&summary.report, || {
+        println!(
         "kiln atlas: {}: {} charts, utilization {:.3} at {}², L2 stretch {:.4}, {} overlaps, {:.2} s -> {}",
         args.mesh.display(),
         s.charts,
@@ -72,7 +72,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         s.stretch.l2,
         s.overlapping_pairs,
         s.timings.total_s,
-        args.output.display()
-    );
-    Ok(())
+            args.output.display()
+        )
+    })
 }

@@ -4,6 +4,7 @@
 //! [`kiln::build::run`] (resolved first — a bad config exits 2 before anything is baked — then
 //! baked in parallel, incrementally); this module prints one line per asset and the summary.
 
+use crate::cmd::common::{CommonArgs, MemoryArgs};
 use crate::error::CliError;
 use crate::progress::AssetBars;
 use std::path::PathBuf;
@@ -23,16 +24,12 @@ pub struct Args {
     /// Write every asset into `DIR/<name>/` instead of its configured output folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// No progress bars.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Write the run's summary as JSON.
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
-    /// Refuse assets whose estimated peak memory exceeds this (bytes, or with a K/M/G suffix);
-    /// default: 3/4 of the machine's available memory (see `memory.rs`).
-    #[arg(long)]
-    pub max_memory: Option<String>,
+    /// --max-memory (per asset).
+    #[command(flatten)]
+    pub memory: MemoryArgs,
+    /// --quiet, --json, --report (the run's summary, one entry per asset).
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln bake`.
@@ -41,15 +38,27 @@ pub fn run(args: Args) -> Result<(), CliError> {
         jobs: args.jobs,
         force: args.force,
         out: args.out.clone(),
-        max_memory: kiln::memory::limit(args.max_memory.as_deref())?,
+        max_memory: args.memory.limit()?,
     };
-    let bars = AssetBars::new(args.quiet);
+    let bars = AssetBars::new(args.common.no_progress());
     let outcome = kiln::build::run(&args.inputs, &options, &bars);
     bars.clear();
     let kiln::build::Outcome { summary, errors } = outcome?;
     let mut errors = errors.into_iter();
     // The first failure is returned (and printed by main); the others are printed here.
     let first_error = errors.next();
+    for e in errors {
+        eprintln!("kiln: {e}");
+    }
+    args.common.finish(&summary, || print_text(&summary))?;
+    match first_error {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
+}
+
+/// The text summary: one line per baked or skipped asset, then the totals.
+fn print_text(summary: &kiln::build::Summary) {
     for s in &summary.assets {
         match s.status {
             "baked" => println!(
@@ -68,18 +77,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
             _ => {}
         }
     }
-    for e in errors {
-        eprintln!("kiln: {e}");
-    }
     println!(
         "kiln bake: {} baked, {} skipped (unchanged), {} failed in {:.2} s",
         summary.baked, summary.skipped, summary.failed, summary.seconds
     );
-    if let Some(path) = &args.report {
-        crate::report::write_report(path, &summary)?;
-    }
-    match first_error {
-        Some(e) => Err(e.into()),
-        None => Ok(()),
-    }
 }

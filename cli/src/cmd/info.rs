@@ -1,5 +1,6 @@
 //! `kiln info <file> [--json]`: describe a mesh, image or texture file ([`kiln::tools::info`]).
 
+use crate::cmd::common::CommonArgs;
 use crate::error::CliError;
 use serde_json::Value;
 use std::path::PathBuf;
@@ -9,26 +10,15 @@ use std::path::PathBuf;
 pub struct Args {
     /// The file to describe (.obj, .gltf, .glb, .png, .jpg, .exr).
     pub file: PathBuf,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    pub json: bool,
-    /// Also write the JSON description to this file.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
+    /// --quiet, --json, --report (the description).
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln info`.
 pub fn run(args: Args) -> Result<(), CliError> {
     let value = kiln::tools::info::describe(&args.file)?;
-    if let Some(report) = &args.report {
-        crate::report::write_report(report, &value)?;
-    }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&value).unwrap_or_default());
-    } else {
-        print_text(&value);
-    }
-    Ok(())
+    args.common.finish(&value, || print_text(&value))
 }
 
 fn print_text(v: &Value) {

@@ -5,20 +5,21 @@
 //! 8-bit PNG and JPEG inputs run the 8-bit chain ([`kiln_bake::mip::generate_mips8`]: the bytes
 //! the float chain would give, without its float copies); 16-bit PNG and EXR the float chain.
 
+use super::common::CommonArgs;
 use super::mip_args::MipArgs;
 use crate::error::CliError;
-use crate::report::write_report;
 use kiln_bake::image::ColorSpace;
 use std::path::PathBuf;
 
 /// Arguments of `kiln mips`.
 #[derive(clap::Args)]
+#[command(override_usage = "kiln mips [OPTIONS] <IMAGE> -o <OUT>")]
 pub struct Args {
     /// The image (PNG, JPEG or EXR).
     pub image: PathBuf,
     /// Output: a .ktx2 or .dds file, or a folder (trailing slash, existing folder, or no
     /// extension) that receives level_00.png, level_01.png, …
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Treat colour as sRGB-encoded (filtered in linear light, written as sRGB).
     #[arg(long, conflicts_with = "linear")]
@@ -30,9 +31,9 @@ pub struct Args {
     /// Mip-chain options.
     #[command(flatten)]
     pub mip: MipArgs,
-    /// Write a JSON report of the levels here.
-    #[arg(long, value_name = "FILE")]
-    pub report: Option<PathBuf>,
+    /// --quiet, --json, --report (the summary lists every level).
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs `kiln mips`.
@@ -46,22 +47,20 @@ pub fn run(args: Args) -> Result<(), CliError> {
         coverage_mask: args.mip.coverage_mask.clone(),
     };
     let s = kiln::tools::mips::run(&request)?;
-    println!(
-        "{}: {} levels {}x{} → {}x{}, {} filter, wrap {}/{}, {} ({})",
-        args.output.display(),
-        s.levels,
-        s.width,
-        s.height,
-        s.last.0,
-        s.last.1,
-        request.options.filter,
-        s.wrap.0,
-        s.wrap.1,
-        if s.space == ColorSpace::Srgb { "sRGB" } else { "linear" },
-        s.written,
-    );
-    if let Some(report) = &args.report {
-        write_report(report, &s.report)?;
-    }
-    Ok(())
+    args.common.finish(&s.report, || {
+        println!(
+            "{}: {} levels {}x{} → {}x{}, {} filter, wrap {}/{}, {} ({})",
+            args.output.display(),
+            s.levels,
+            s.width,
+            s.height,
+            s.last.0,
+            s.last.1,
+            request.options.filter,
+            s.wrap.0,
+            s.wrap.1,
+            if s.space == ColorSpace::Srgb { "sRGB" } else { "linear" },
+            s.written,
+        )
+    })
 }
