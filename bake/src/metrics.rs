@@ -237,6 +237,9 @@ mod tests {
         assert_eq!(normal_map_rgb(&rg).data, vec![0.5, 0.5, 1.0]);
         let flat = [128u8, 128, 0, 255];
         let (mean, max) = rg8_normal_error(&flat, &flat);
-        assert_eq!((mean, max), (0.0, 0.0));
+        assert!(mean < 1e-5 && max < 1e-5, "{mean} {max}");
+        // +X against +Z: a quarter turn.
+        let (mean, max) = rg8_normal_error(&[255, 128, 0, 255], &flat);
+        assert!((mean - 90.0).abs() < 1.0 && mean == max, "{mean} {max}");
     }
 }
