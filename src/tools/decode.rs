@@ -61,6 +61,6 @@ pub fn run(input: &Path, output: &Path, level: usize) -> Result<Summary, Error> 
         levels: tex.levels.len(),
         width: img.width,
         height: img.height,
-        channels: img.channels as u32,
+        channels: img.channels,
     })
 }
