@@ -61,9 +61,10 @@ pub fn hash_bytes(bytes: &[u8]) -> String {
     blake3::hash(bytes).to_hex().to_string()
 }
 
-/// Reads the stamp of an output folder, if there is a readable one.
+/// Reads the stamp of an output folder, if there is a readable one (a regular file; anything
+/// else in its place counts as no stamp, read no further than its size).
 pub fn read_stamp(out_dir: &Path) -> Option<Stamp> {
-    let text = std::fs::read(out_dir.join(STAMP_FILE)).ok()?;
+    let text = kiln_bake::io::read_file(&out_dir.join(STAMP_FILE)).ok()?;
     serde_json::from_slice(&text).ok()
 }
 
@@ -73,7 +74,7 @@ pub fn is_up_to_date(out_dir: &Path, input_hash: &str) -> bool {
     stamp.input_hash == input_hash
         && stamp.kiln_version == env!("CARGO_PKG_VERSION")
         && stamp.outputs.iter().all(|(name, hash)| {
-            std::fs::read(out_dir.join(name)).map(|b| hash_bytes(&b) == *hash).unwrap_or(false)
+            kiln_bake::io::read_file(&out_dir.join(name)).is_ok_and(|b| hash_bytes(&b) == *hash)
         })
 }
 

@@ -198,13 +198,17 @@ pub fn asset(config: &crate::config::resolved::AssetConfig, inputs: &AssetInputs
 }
 
 /// Width and height of an image file without decoding it when it is a PNG (the IHDR chunk);
-/// other formats are decoded once.
+/// other formats are decoded once. A device, FIFO or folder is refused without reading.
 pub fn image_size(path: &Path) -> Result<(u32, u32), Error> {
     use std::io::Read;
     let mut head = [0u8; 24];
-    let is_png = std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok_and(|_| head.starts_with(b"\x89PNG\r\n\x1a\n") && &head[12..16] == b"IHDR");
+    // Only a regular file is opened here (opening a FIFO blocks); anything else goes to the
+    // checked reader below, which refuses it naming the file.
+    let is_regular = std::fs::metadata(path).is_ok_and(|m| m.is_file());
+    let is_png = is_regular
+        && std::fs::File::open(path)
+            .and_then(|mut f| f.read_exact(&mut head))
+            .is_ok_and(|_| head.starts_with(b"\x89PNG\r\n\x1a\n") && &head[12..16] == b"IHDR");
     if is_png {
         let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
         return Ok((be(&head[16..20]), be(&head[20..24])));

@@ -12,6 +12,7 @@ mod bad_fixtures;
 #[path = "support/rss.rs"]
 mod rss;
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -393,5 +394,42 @@ fn buffer_in_a_subfolder_with_an_encoded_space_loads() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let info: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(info["triangles"], 1, "{info}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `kiln bake` reads configs, textures and stamps through the same checked reader: a config that
+/// is a device or a FIFO, and a texture that is a FIFO, exit 2 naming the file instead of
+/// reading without end or blocking, and nothing is written.
+#[test]
+fn bake_configs_and_textures_that_are_not_regular_files_are_refused() {
+    let dir = tmp_dir("bake-special");
+    std::fs::write(dir.join(".git"), "").unwrap();
+    let config_fifo = dir.join("pipe.bake.toml");
+    mkfifo(&config_fifo);
+    let texture_asset = dir.join("textured");
+    std::fs::create_dir_all(&texture_asset).unwrap();
+    std::fs::copy(fixtures().join("../crate/crate_low.obj"), texture_asset.join("low.obj")).unwrap();
+    let texture_fifo = texture_asset.join("albedo.png");
+    mkfifo(&texture_fifo);
+    let textured = texture_asset.join("textured.bake.toml");
+    std::fs::write(
+        &textured,
+        "schema = 1\n[inputs]\nlow = \"low.obj\"\n[atlas]\nuse_existing_uvs = true\n\
+         [[textures]]\nfile = \"albedo.png\"\nrole = \"albedo\"\n",
+    )
+    .unwrap();
+    let zero = Path::new("/dev/zero");
+    for (config, named, problem) in [
+        (zero, zero, "is a character device, not a regular file"),
+        (config_fifo.as_path(), config_fifo.as_path(), "is a FIFO, not a regular file"),
+        (textured.as_path(), texture_fifo.as_path(), "is a FIFO, not a regular file"),
+    ] {
+        let out_dir = tmp_dir("bake-special-out");
+        let args = [OsStr::new("bake"), config.as_os_str(), OsStr::new("--out"), out_dir.as_os_str()];
+        let what = format!("kiln bake {}", config.display());
+        let out = kiln_with_deadline(&args, &what);
+        assert_refused(&out, named, problem, &out_dir, &what);
+        std::fs::remove_dir_all(&out_dir).unwrap();
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

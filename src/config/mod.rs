@@ -173,9 +173,10 @@ fn rename_error(e: Error, from: &Path, to: &Path) -> Error {
     }
 }
 
-/// Parses one file into a layer; errors carry line, column and key path.
+/// Parses one file into a layer; errors carry line, column and key path. A device, FIFO or
+/// folder is refused without reading ([`kiln_bake::io::read_file`]).
 pub fn read_layer(file: &Path) -> Result<Layer, Error> {
-    let bytes = std::fs::read(file).map_err(|e| Error::file(file, e))?;
+    let bytes = kiln_bake::io::read_file(file)?;
     let text =
         String::from_utf8(bytes).map_err(|_| Error::file(file, "not UTF-8 text (TOML must be UTF-8)"))?;
     parse_layer(file, &text)
