@@ -2,14 +2,15 @@
 //! before anything is baked), then baked in parallel (assets on a rayon pool of `jobs` threads;
 //! the stages parallelise inside an asset on the same pool): atlas → bakes → dilate → mips →
 //! compress → write. An asset whose input hash matches the stamp beside its outputs is skipped
-//! (`force` rebakes).
+//! (`force` rebakes). A confined run (`confine`) refuses, before anything is baked, an asset whose
+//! config names a path outside the confining folder.
 //!
 //! Outputs of an asset are computed in memory, then written one by one atomically, then the JSON
 //! report, `report.html` and last the stamp: killing a bake while it computes leaves the previous
 //! outputs untouched, and killing it while it writes leaves whole files and an old stamp, so the
 //! next run rebakes.
 
-use crate::config::{find_assets, load_asset, Asset};
+use crate::config::{confine, find_assets, load_asset, Asset};
 use crate::error::Error;
 use crate::incremental;
 use crate::pipeline::{self, Baked, Progress};
@@ -30,6 +31,9 @@ pub struct Options {
     pub out: Option<PathBuf>,
     /// Refuse assets whose estimated peak memory exceeds this many bytes.
     pub max_memory: u64,
+    /// Confine every asset to this folder (`--confine`): each path of its config and its output
+    /// folder must resolve inside, and its meshes' references too ([`crate::config::confine`]).
+    pub confine: Option<PathBuf>,
 }
 
 /// What happened to one asset.
@@ -89,8 +93,20 @@ pub struct Outcome {
 pub fn run(inputs: &[PathBuf], options: &Options, progress: &dyn Progress) -> Result<Outcome, Error> {
     let start = Instant::now();
     let files = find_assets(inputs)?;
-    let assets = files.iter().map(|f| load_asset(f, &[])).collect::<Result<Vec<Asset>, _>>()?;
+    let mut assets = files.iter().map(|f| load_asset(f, &[])).collect::<Result<Vec<Asset>, _>>()?;
     let out_dirs: Vec<PathBuf> = assets.iter().map(|a| a.out_dir(options.out.as_deref())).collect();
+    if let Some(dir) = &options.confine {
+        let root = confine::confining_folder(dir)?;
+        for asset in &mut assets {
+            asset.confine = Some(root.clone());
+        }
+    }
+    let out_key = if options.out.is_some() { "--out" } else { "output.dir" };
+    for (asset, out_dir) in assets.iter().zip(&out_dirs) {
+        if let Some(root) = &asset.confine {
+            confine::check_asset(asset, root, out_dir, out_key)?;
+        }
+    }
     for (i, d) in out_dirs.iter().enumerate() {
         if let Some(j) = out_dirs[..i].iter().position(|e| e == d) {
             return Err(Error::file(

@@ -15,7 +15,7 @@ use crate::html::Picture;
 use crate::report::*;
 use kiln_bake::bc::EncodeOptions;
 use kiln_bake::io::image::{encode_png, encode_png8, BitDepth, Pixels};
-use kiln_bake::io::mesh::{load_mesh, MeshExtras};
+use kiln_bake::io::mesh::{load_mesh_with_policy, MeshExtras};
 use kiln_bake::mesh::Mesh;
 use kiln_bake::metrics;
 use kiln_bake::mip::Coverage;
@@ -76,7 +76,7 @@ pub fn load(asset: &Asset) -> Result<Inputs, Error> {
     let mut warnings = Vec::new();
     let mut read = |path: &Path, what: &str| -> Result<Mesh, Error> {
         let full = asset.path(path);
-        let loaded = load_mesh(&full)?;
+        let loaded = load_mesh_with_policy(&full, &asset.read_policy())?;
         warnings.extend(loaded.warnings.into_iter().map(|w| format!("{what} {}: {w}", full.display())));
         Ok(loaded.mesh)
     };

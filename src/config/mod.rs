@@ -7,6 +7,7 @@
 //! key by key and arrays are replaced whole. A relative path is relative to the folder of the file
 //! that names it. See `schema` for the keys and README.md for a full example.
 
+pub mod confine;
 pub mod diagnostics;
 pub mod resolved;
 pub mod schema;
@@ -35,6 +36,9 @@ pub struct Asset {
     pub defaults: Vec<PathBuf>,
     /// The resolved settings.
     pub config: AssetConfig,
+    /// The folder every path of the config must resolve inside (canonical): `--confine`, or the
+    /// folder of a `kiln.toml` with `root = true` and `confine = true` ([`confine`]).
+    pub confine: Option<PathBuf>,
 }
 
 impl Asset {
@@ -52,6 +56,15 @@ impl Asset {
         match out {
             Some(o) => o.join(&self.config.name),
             None => self.path(&self.config.output.dir).join(&self.config.name),
+        }
+    }
+
+    /// How the files its meshes refer to are read: inside the confining folder when there is
+    /// one, else inside each mesh's own folder.
+    pub fn read_policy(&self) -> kiln_bake::io::input::ReadPolicy {
+        match &self.confine {
+            Some(root) => kiln_bake::io::input::ReadPolicy::within(root),
+            None => kiln_bake::io::input::ReadPolicy::default(),
         }
     }
 
@@ -117,9 +130,12 @@ pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, Error
         _ => PathBuf::from("."),
     };
     let own = read_layer(file)?;
-    if own.root.is_some() {
-        return Err(Error::file(file, "`root` belongs in a kiln.toml, not in an asset config"));
+    for (key, present) in [("root", own.root.is_some()), ("confine", own.confine.is_some())] {
+        if present {
+            return Err(Error::file(file, format!("`{key}` belongs in a kiln.toml, not in an asset config")));
+        }
     }
+    let mut confine = None;
     // Folder defaults, nearest first while searching, applied farthest first.
     let mut defaults = Vec::new();
     let abs = std::fs::canonicalize(&dir).map_err(|e| Error::file(&dir, e))?;
@@ -136,6 +152,12 @@ pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, Error
                 }
             }
             let stop = layer.root == Some(true);
+            if layer.confine.is_some() && !stop {
+                return Err(Error::file(&shown, "`confine` needs `root = true` in the same kiln.toml"));
+            }
+            if layer.confine == Some(true) {
+                confine = Some(d.to_path_buf());
+            }
             defaults.push((shown, rebase(layer, &up)));
             if stop {
                 break;
@@ -161,7 +183,7 @@ pub fn load_asset(file: &Path, gate_overrides: &[String]) -> Result<Asset, Error
         apply_gate(&mut layer, spec)?;
     }
     let config = resolve(layer, file)?;
-    Ok(Asset { file: file.to_path_buf(), dir, defaults: applied, config })
+    Ok(Asset { file: file.to_path_buf(), dir, defaults: applied, config, confine })
 }
 
 fn rename_error(e: Error, from: &Path, to: &Path) -> Error {

@@ -30,6 +30,9 @@ pub struct Layer {
     pub schema: Option<u32>,
     /// In a `kiln.toml`: stop looking for further `kiln.toml` files in parent folders.
     pub root: Option<bool>,
+    /// In a `kiln.toml` with `root = true`: every path of every asset below must resolve inside
+    /// this file's folder (as `kiln bake --confine`).
+    pub confine: Option<bool>,
     /// Asset name (default: the file name without `.bake.toml`); names the outputs.
     pub name: Option<String>,
     /// Input files.

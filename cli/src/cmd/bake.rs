@@ -1,4 +1,5 @@
-//! `kiln bake <asset.bake.toml|folder>... [--jobs N] [--force] [--out DIR]`: the build step.
+//! `kiln bake <asset.bake.toml|folder>... [--jobs N] [--force] [--out DIR] [--confine DIR]`: the
+//! build step.
 //!
 //! Every asset found (a file as given, `*.bake.toml` below a folder) is baked by
 //! [`kiln::build::run`] (resolved first — a bad config exits 2 before anything is baked — then
@@ -24,6 +25,10 @@ pub struct Args {
     /// Write every asset into `DIR/<name>/` instead of its configured output folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Refuse any config input or output folder that resolves outside DIR, and read the files
+    /// meshes refer to only inside DIR (for asset packs from outside).
+    #[arg(long, value_name = "DIR")]
+    pub confine: Option<PathBuf>,
     /// --max-memory (per asset).
     #[command(flatten)]
     pub memory: MemoryArgs,
@@ -39,6 +44,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         force: args.force,
         out: args.out.clone(),
         max_memory: args.memory.limit()?,
+        confine: args.confine.clone(),
     };
     let bars = AssetBars::new(args.common.no_progress());
     let outcome = kiln::build::run(&args.inputs, &options, &bars);
