@@ -5,20 +5,26 @@
 //! (`force` rebakes). A confined run (`confine`) refuses, before anything is baked, an asset whose
 //! config names a path outside the confining folder.
 //!
-//! Outputs of an asset are computed in memory, then written one by one atomically, then the JSON
-//! report, `report.html` and last the stamp: killing a bake while it computes leaves the previous
-//! outputs untouched, and killing it while it writes leaves whole files and an old stamp, so the
-//! next run rebakes.
+//! Outputs of an asset are computed in memory, then staged whole — outputs, the JSON report,
+//! `report.html`, the stamp — and renamed into place under the folder's lock, the stamp last
+//! ([`staging`], [`lock`]): a failed write (full disk) leaves the previous outputs and stamp
+//! exactly as they were, two bakes of one folder never interleave, and killing a bake while it
+//! renames leaves whole files and an old stamp, so the next run rebakes.
 
 use crate::config::{confine, find_assets, load_asset, Asset};
 use crate::error::Error;
+use crate::html::Picture;
 use crate::incremental;
 use crate::pipeline::{self, Baked, Progress};
-use crate::report::{json_text, HTML_FILE, REPORT_FILE};
+use crate::report::{json_text, AssetReport, HTML_FILE, REPORT_FILE};
 use rayon::prelude::*;
 use serde::Serialize;
+use staging::Staging;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+pub mod lock;
+pub mod staging;
 
 /// How to bake a set of assets.
 #[derive(Debug, Clone, Default)]
@@ -208,27 +214,52 @@ pub fn bake_asset(
     report.bake_seconds = start.elapsed().as_secs_f64();
     report.gate_config = Some(asset.config.gates.clone());
 
-    std::fs::create_dir_all(out_dir).map_err(|e| Error::file(out_dir, e))?;
-    let mut written = Vec::new();
-    for (name, bytes) in &files {
-        let path = out_dir.join(name);
-        kiln_bake::io::write_atomic(&path, bytes)?;
-        written.push((path, incremental::hash_bytes(bytes)));
-    }
-    // Gates judge the files as written (and the golden comparison reads the PNGs).
-    report.gates = crate::gates::evaluate_all(asset, &report, out_dir);
-    let json = json_text(&report_path, &report)?;
-    kiln_bake::io::write_atomic(&report_path, json.as_bytes())?;
-    written.push((report_path, incremental::hash_bytes(json.as_bytes())));
-    let html = crate::html::render(&report, &pictures);
-    kiln_bake::io::write_atomic(&html_path, html.as_bytes())?;
-    written.push((html_path, incremental::hash_bytes(html.as_bytes())));
-    incremental::write_stamp(out_dir, &hash, &written)?;
+    write_outputs(asset, out_dir, &hash, &files, &mut report, &pictures)?;
 
     summary.status = "baked";
     summary.seconds = report.bake_seconds;
     summary.gates_failed = report.gates.iter().filter(|g| !g.passed).count();
     Ok(summary)
+}
+
+/// Writes an asset's outputs, `report.json`, `report.html` and its stamp into `out_dir`, all
+/// staged first and then renamed into place under the folder's lock ([`staging`]): a failure
+/// leaves the folder as it was (and removes it when this call created it).
+fn write_outputs(
+    asset: &Asset,
+    out_dir: &Path,
+    hash: &str,
+    files: &[(String, Vec<u8>)],
+    report: &mut AssetReport,
+    pictures: &[Picture],
+) -> Result<(), Error> {
+    let created = !out_dir.exists();
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::file(out_dir, e))?;
+    let result = (|| {
+        let mut staged = Staging::new(out_dir)?;
+        let mut written = Vec::new();
+        let mut stage = |staged: &mut Staging, name: &str, bytes: &[u8]| -> Result<(), Error> {
+            staged.write(name, bytes)?;
+            written.push((out_dir.join(name), incremental::hash_bytes(bytes)));
+            Ok(())
+        };
+        for (name, bytes) in files {
+            stage(&mut staged, name, bytes)?;
+        }
+        // Gates judge the files as written (and the golden comparison reads the PNGs).
+        report.gates = crate::gates::evaluate_all(asset, report, staged.dir());
+        let json = json_text(&out_dir.join(REPORT_FILE), report)?;
+        stage(&mut staged, REPORT_FILE, json.as_bytes())?;
+        stage(&mut staged, HTML_FILE, crate::html::render(report, pictures).as_bytes())?;
+        let stamp_path = out_dir.join(incremental::STAMP_FILE);
+        let stamp = json_text(&stamp_path, &incremental::stamp(hash, &written))?;
+        staged.write(incremental::STAMP_FILE, stamp.as_bytes())?;
+        staged.commit()
+    })();
+    if result.is_err() && created {
+        let _ = std::fs::remove_dir(out_dir);
+    }
+    result
 }
 
 /// Refuses the asset when its estimated peak memory ([`crate::memory::asset`]) is over

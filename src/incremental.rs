@@ -80,7 +80,13 @@ pub fn is_up_to_date(out_dir: &Path, input_hash: &str) -> bool {
 
 /// Writes the stamp (atomically) for outputs already in place.
 pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String)]) -> Result<(), Error> {
-    let stamp = Stamp {
+    crate::report::write_json(&out_dir.join(STAMP_FILE), &stamp(input_hash, outputs))
+}
+
+/// The stamp of outputs (paths, of which the file name is kept, and hex BLAKE3) baked from
+/// `input_hash`.
+pub fn stamp(input_hash: &str, outputs: &[(PathBuf, String)]) -> Stamp {
+    Stamp {
         kiln_version: env!("CARGO_PKG_VERSION").to_string(),
         input_hash: input_hash.to_string(),
         outputs: outputs
@@ -89,6 +95,5 @@ pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String
                 (p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), h.clone())
             })
             .collect(),
-    };
-    crate::report::write_json(&out_dir.join(STAMP_FILE), &stamp)
+    }
 }
