@@ -28,7 +28,7 @@ fn resolve(path: &Path) -> Option<PathBuf> {
     loop {
         let existing = if here.as_os_str().is_empty() { Path::new(".") } else { here };
         if let Ok(canonical) = std::fs::canonicalize(existing) {
-            if rest.iter().any(|c| *c == Component::ParentDir) {
+            if rest.contains(&Component::ParentDir) {
                 return None;
             }
             return Some(rest.iter().rev().fold(canonical, |p, c| p.join(c)));
