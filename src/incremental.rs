@@ -61,9 +61,10 @@ pub fn hash_bytes(bytes: &[u8]) -> String {
     blake3::hash(bytes).to_hex().to_string()
 }
 
-/// Reads the stamp of an output folder, if there is a readable one.
+/// Reads the stamp of an output folder, if there is a readable one (a regular file; anything
+/// else in its place counts as no stamp, read no further than its size).
 pub fn read_stamp(out_dir: &Path) -> Option<Stamp> {
-    let text = std::fs::read(out_dir.join(STAMP_FILE)).ok()?;
+    let text = kiln_bake::io::read_file(&out_dir.join(STAMP_FILE)).ok()?;
     serde_json::from_slice(&text).ok()
 }
 
@@ -73,13 +74,19 @@ pub fn is_up_to_date(out_dir: &Path, input_hash: &str) -> bool {
     stamp.input_hash == input_hash
         && stamp.kiln_version == env!("CARGO_PKG_VERSION")
         && stamp.outputs.iter().all(|(name, hash)| {
-            std::fs::read(out_dir.join(name)).map(|b| hash_bytes(&b) == *hash).unwrap_or(false)
+            kiln_bake::io::read_file(&out_dir.join(name)).is_ok_and(|b| hash_bytes(&b) == *hash)
         })
 }
 
 /// Writes the stamp (atomically) for outputs already in place.
 pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String)]) -> Result<(), Error> {
-    let stamp = Stamp {
+    crate::report::write_json(&out_dir.join(STAMP_FILE), &stamp(input_hash, outputs))
+}
+
+/// The stamp of outputs (paths, of which the file name is kept, and hex BLAKE3) baked from
+/// `input_hash`.
+pub fn stamp(input_hash: &str, outputs: &[(PathBuf, String)]) -> Stamp {
+    Stamp {
         kiln_version: env!("CARGO_PKG_VERSION").to_string(),
         input_hash: input_hash.to_string(),
         outputs: outputs
@@ -88,6 +95,5 @@ pub fn write_stamp(out_dir: &Path, input_hash: &str, outputs: &[(PathBuf, String
                 (p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), h.clone())
             })
             .collect(),
-    };
-    crate::report::write_json(&out_dir.join(STAMP_FILE), &stamp)
+    }
 }
