@@ -147,3 +147,41 @@ fn a_failed_first_bake_leaves_no_folder() {
     let left: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().path()).collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+/// Gates are judged on the staged files; no row names the staging folder, which is gone after.
+#[test]
+fn golden_gate_rows_name_the_output_folder_not_the_staging_one() {
+    let (dir, _) = asset("golden-subject");
+    let golden = dir.join("golden");
+    let first = write(
+        &dir,
+        "a/a.bake.toml",
+        "schema = 1\n[inputs]\nlow = \"low.obj\"\n[atlas]\nuse_existing_uvs = true\n\
+         [maps.ao]\nsamples = 8\nresolution = 128\n[output]\npng = true\n",
+    );
+    let o = run_in(&dir, &["bake", first.to_str().unwrap(), "--out", golden.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let gated = write(
+        &dir,
+        "a/a.bake.toml",
+        "schema = 1\n[inputs]\nlow = \"low.obj\"\n[atlas]\nuse_existing_uvs = true\n\
+         [maps.ao]\nsamples = 8\nresolution = 128\n[output]\npng = true\n\
+         [gates.golden]\ndir = \"../golden/a\"\nmin_psnr = 30.0\n",
+    );
+    let out = dir.join("out");
+    let o = run_in(&dir, &["bake", gated.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("a/report.json")).unwrap()).unwrap();
+    let rows: Vec<&serde_json::Value> = report["gates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|g| g["gate"].as_str().is_some_and(|n| n.starts_with("golden.")))
+        .collect();
+    assert!(!rows.is_empty(), "no golden gate rows: {}", report["gates"]);
+    for g in rows {
+        assert!(!g.to_string().contains(".kiln-staging"), "{g}");
+        assert_eq!(g["passed"], true, "{g}");
+    }
+}
