@@ -13,8 +13,9 @@
 //!
 //! Reference: Microsoft, "DDS programming guide" (DDS_HEADER, DDS_HEADER_DXT10).
 
+use super::u32_at;
 use crate::error::{Error, Result};
-use crate::texture::{full_chain_len, level_dims, Texture, TextureFormat, MAX_TEXELS};
+use crate::texture::{level_dims, Texture, TextureFormat};
 use std::path::Path;
 
 const DDSD_CAPS: u32 = 0x1;
@@ -140,18 +141,12 @@ pub fn encode_dds(tex: &Texture) -> Result<Vec<u8>> {
 
 /// Writes a texture to `path` as DDS, atomically.
 pub fn write_dds(path: &Path, tex: &Texture) -> Result<()> {
-    let bytes = encode_dds(tex).map_err(|e| Error::format(path, e.to_string()))?;
-    super::write_atomic(path, &bytes)
+    super::write_container(path, tex, encode_dds)
 }
 
 /// Reads a DDS file.
 pub fn read_dds(path: &Path) -> Result<Texture> {
-    let bytes = super::read_file(path)?;
-    parse_dds(path, &bytes)
-}
-
-fn u32_at(b: &[u8], off: usize) -> u32 {
-    u32::from_le_bytes([b[off], b[off + 1], b[off + 2], b[off + 3]])
+    parse_dds(path, &super::read_file(path)?)
 }
 
 /// How the texels of a legacy uncompressed DDS map to kiln's byte order.
@@ -244,15 +239,7 @@ pub fn parse_dds(path: &Path, b: &[u8]) -> Result<Texture> {
     if width == 0 || height == 0 {
         return Err(err(format!("zero dimension {width}x{height}")));
     }
-    if width as u64 * height as u64 > MAX_TEXELS {
-        return Err(err(format!("{width}x{height} exceeds the {MAX_TEXELS} texel limit")));
-    }
-    let full = full_chain_len(width, height);
-    if mips > full {
-        return Err(err(format!(
-            "mip count {mips} exceeds the full chain of {full} levels for {width}x{height}"
-        )));
-    }
+    super::check_size(width, height, mips, "mip count").map_err(err)?;
     let mut levels = Vec::with_capacity(mips);
     for i in 0..mips {
         let (w, h) = level_dims(width, height, i);
@@ -276,9 +263,7 @@ pub fn parse_dds(path: &Path, b: &[u8]) -> Result<Texture> {
         levels.push(data);
         offset = end;
     }
-    let tex = Texture { format, srgb, width, height, levels };
-    tex.validate().map_err(err)?;
-    Ok(tex)
+    super::validated(path, Texture { format, srgb, width, height, levels })
 }
 
 #[cfg(test)]
@@ -291,28 +276,26 @@ mod tests {
 
     #[test]
     fn every_format_round_trips() {
-        for format in TextureFormat::ALL {
-            for srgb in [false, true] {
-                let tex = sample(format, srgb, 13, 6, 4);
-                match encode_dds(&tex) {
-                    Ok(bytes) => {
-                        let back = parse_dds(Path::new("t.dds"), &bytes).unwrap();
-                        assert_eq!(back, tex, "{format} srgb={srgb}");
-                    }
-                    Err(e) => assert!(
-                        srgb && matches!(
-                            format,
-                            TextureFormat::R8
-                                | TextureFormat::Rg8
-                                | TextureFormat::Bc4
-                                | TextureFormat::Bc5
-                                | TextureFormat::Rgba32F
-                        ),
-                        "{format} srgb={srgb}: {e}"
-                    ),
+        crate::io::for_each_format_and_srgb(|format, srgb| {
+            let tex = sample(format, srgb, 13, 6, 4);
+            match encode_dds(&tex) {
+                Ok(bytes) => {
+                    let back = parse_dds(Path::new("t.dds"), &bytes).unwrap();
+                    assert_eq!(back, tex, "{format} srgb={srgb}");
                 }
+                Err(e) => assert!(
+                    srgb && matches!(
+                        format,
+                        TextureFormat::R8
+                            | TextureFormat::Rg8
+                            | TextureFormat::Bc4
+                            | TextureFormat::Bc5
+                            | TextureFormat::Rgba32F
+                    ),
+                    "{format} srgb={srgb}: {e}"
+                ),
             }
-        }
+        });
     }
 
     #[test]

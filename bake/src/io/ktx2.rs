@@ -18,8 +18,9 @@
 //! Reference: Khronos, "KTX File Format Specification 2.0"; "Khronos Data Format
 //! Specification 1.3" (basic descriptor block, sections 5 and 10).
 
+use super::u32_at;
 use crate::error::{Error, Result};
-use crate::texture::{full_chain_len, level_dims, Texture, TextureFormat, MAX_TEXELS};
+use crate::texture::{level_dims, Texture, TextureFormat};
 use std::path::Path;
 
 /// The 12-byte KTX2 file identifier.
@@ -190,18 +191,12 @@ pub fn encode_ktx2(tex: &Texture) -> Result<Vec<u8>> {
 
 /// Writes a texture to `path` as KTX2, atomically.
 pub fn write_ktx2(path: &Path, tex: &Texture) -> Result<()> {
-    let bytes = encode_ktx2(tex).map_err(|e| Error::format(path, e.to_string()))?;
-    super::write_atomic(path, &bytes)
+    super::write_container(path, tex, encode_ktx2)
 }
 
 /// Reads a KTX2 file.
 pub fn read_ktx2(path: &Path) -> Result<Texture> {
-    let bytes = super::read_file(path)?;
-    parse_ktx2(path, &bytes)
-}
-
-fn u32_at(b: &[u8], off: usize) -> u32 {
-    u32::from_le_bytes([b[off], b[off + 1], b[off + 2], b[off + 3]])
+    parse_ktx2(path, &super::read_file(path)?)
 }
 
 fn u64_at(b: &[u8], off: usize) -> u64 {
@@ -236,15 +231,7 @@ pub fn parse_ktx2(path: &Path, b: &[u8]) -> Result<Texture> {
     if width == 0 || height == 0 {
         return Err(err(format!("zero dimension {width}x{height} (1D textures are not supported)")));
     }
-    if width as u64 * height as u64 > MAX_TEXELS {
-        return Err(err(format!("{width}x{height} exceeds the {MAX_TEXELS} texel limit")));
-    }
-    let full = full_chain_len(width, height);
-    if n > full {
-        return Err(err(format!(
-            "levelCount {n} exceeds the full chain of {full} levels for {width}x{height}"
-        )));
-    }
+    super::check_size(width, height, n, "levelCount").map_err(err)?;
     if b.len() < 80 + 24 * n {
         return Err(err("truncated level index".into()));
     }
@@ -267,9 +254,7 @@ pub fn parse_ktx2(path: &Path, b: &[u8]) -> Result<Texture> {
         }
         levels.push(b[off as usize..(off + len) as usize].to_vec());
     }
-    let tex = Texture { format, srgb, width, height, levels };
-    tex.validate().map_err(err)?;
-    Ok(tex)
+    super::validated(path, Texture { format, srgb, width, height, levels })
 }
 
 #[cfg(test)]
@@ -282,24 +267,22 @@ mod tests {
 
     #[test]
     fn every_format_round_trips_with_aligned_levels_smallest_first() {
-        for format in TextureFormat::ALL {
-            for srgb in [false, true] {
-                if srgb && !format.has_srgb() {
-                    continue;
-                }
-                let tex = sample(format, srgb, 7, 3, 3);
-                let bytes = encode_ktx2(&tex).unwrap();
-                let back = parse_ktx2(Path::new("t.ktx2"), &bytes).unwrap();
-                assert_eq!(back, tex, "{format} srgb={srgb}");
-                let offs: Vec<u64> = (0..3).map(|i| u64_at(&bytes, 80 + 24 * i)).collect();
-                assert!(offs[0] > offs[1] && offs[1] > offs[2]);
-                assert!(offs.iter().all(|o| o % alignment(format) as u64 == 0));
-                // DFD: totalSize matches dfdByteLength, transfer function matches sRGB.
-                let dfd_off = u32_at(&bytes, 48) as usize;
-                assert_eq!(u32_at(&bytes, dfd_off), u32_at(&bytes, 52));
-                assert_eq!(bytes[dfd_off + 14], if srgb { 2 } else { 1 });
+        crate::io::for_each_format_and_srgb(|format, srgb| {
+            if srgb && !format.has_srgb() {
+                return;
             }
-        }
+            let tex = sample(format, srgb, 7, 3, 3);
+            let bytes = encode_ktx2(&tex).unwrap();
+            let back = parse_ktx2(Path::new("t.ktx2"), &bytes).unwrap();
+            assert_eq!(back, tex, "{format} srgb={srgb}");
+            let offs: Vec<u64> = (0..3).map(|i| u64_at(&bytes, 80 + 24 * i)).collect();
+            assert!(offs[0] > offs[1] && offs[1] > offs[2]);
+            assert!(offs.iter().all(|o| o % alignment(format) as u64 == 0));
+            // DFD: totalSize matches dfdByteLength, transfer function matches sRGB.
+            let dfd_off = u32_at(&bytes, 48) as usize;
+            assert_eq!(u32_at(&bytes, dfd_off), u32_at(&bytes, 52));
+            assert_eq!(bytes[dfd_off + 14], if srgb { 2 } else { 1 });
+        });
     }
 
     #[test]

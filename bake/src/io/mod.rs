@@ -54,3 +54,52 @@ pub fn write_atomic_with(
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     input::read_input(path)
 }
+
+/// Writes the container bytes `encode` makes of `tex` to `path` atomically (DDS and KTX2 share
+/// this); an encoding error is reported against `path`.
+fn write_container(
+    path: &Path,
+    tex: &crate::texture::Texture,
+    encode: fn(&crate::texture::Texture) -> Result<Vec<u8>>,
+) -> Result<()> {
+    let bytes = encode(tex).map_err(|e| Error::format(path, e.to_string()))?;
+    write_atomic(path, &bytes)
+}
+
+/// Refuses a container's `width`×`height` over [`MAX_TEXELS`](crate::texture::MAX_TEXELS), or
+/// `levels` beyond the full mip chain; `levels_field` names the header's level count.
+fn check_size(width: u32, height: u32, levels: usize, levels_field: &str) -> std::result::Result<(), String> {
+    use crate::texture::{full_chain_len, MAX_TEXELS};
+    if width as u64 * height as u64 > MAX_TEXELS {
+        return Err(format!("{width}x{height} exceeds the {MAX_TEXELS} texel limit"));
+    }
+    let full = full_chain_len(width, height);
+    if levels > full {
+        return Err(format!(
+            "{levels_field} {levels} exceeds the full chain of {full} levels for {width}x{height}"
+        ));
+    }
+    Ok(())
+}
+
+/// `tex` once it passes [`Texture::validate`](crate::texture::Texture::validate); what it
+/// violates is reported against `path` (the end of every container parser).
+fn validated(path: &Path, tex: crate::texture::Texture) -> Result<crate::texture::Texture> {
+    tex.validate().map_err(|m| Error::format(path, m))?;
+    Ok(tex)
+}
+
+/// Calls `check` with every texture format, linear and sRGB (container round-trip tests).
+#[cfg(test)]
+fn for_each_format_and_srgb(mut check: impl FnMut(crate::texture::TextureFormat, bool)) {
+    for format in crate::texture::TextureFormat::ALL {
+        for srgb in [false, true] {
+            check(format, srgb);
+        }
+    }
+}
+
+/// The little-endian `u32` at byte `off` of `b` (container headers).
+fn u32_at(b: &[u8], off: usize) -> u32 {
+    u32::from_le_bytes([b[off], b[off + 1], b[off + 2], b[off + 3]])
+}
