@@ -11,7 +11,7 @@
 
 use crate::config::resolved::Gates;
 use crate::config::Asset;
-use crate::report::{AssetReport, GateResult};
+use crate::report::{AssetReport, GateResult, TextureOutput};
 use kiln_bake::io::image::read_image;
 use kiln_bake::metrics;
 use kiln_bake::ColorSpace;
@@ -34,41 +34,43 @@ impl Rows<'_> {
         });
     }
 
-    fn at_most(&mut self, gate: &str, subject: &str, value: Option<f64>, limit: Option<f64>, required: bool) {
-        self.compare(gate, subject, value, limit, required, "<=", |v, l| v <= l)
-    }
-
-    fn at_least(
-        &mut self,
-        gate: &str,
-        subject: &str,
-        value: Option<f64>,
-        limit: Option<f64>,
-        required: bool,
-    ) {
-        self.compare(gate, subject, value, limit, required, ">=", |v, l| v >= l)
-    }
-
-    #[allow(clippy::too_many_arguments)]
+    /// One row comparing `value` with `limit` (no row without a limit); a missing value fails
+    /// as "not measured" when the gate is `required`.
     fn compare(
         &mut self,
+        bound: Bound,
         gate: &str,
         subject: &str,
         value: Option<f64>,
         limit: Option<f64>,
         required: bool,
-        op: &str,
-        ok: impl Fn(f64, f64) -> bool,
     ) {
+        let (op, ok) = match bound {
+            Bound::AtMost => ("<=", value.zip(limit).is_some_and(|(v, l)| v <= l)),
+            Bound::AtLeast => (">=", value.zip(limit).is_some_and(|(v, l)| v >= l)),
+        };
         let Some(limit) = limit else { return };
         match value {
-            Some(v) => self.push(gate, subject, fmt(v), format!("{op} {}", fmt(limit)), ok(v, limit)),
+            Some(v) => self.push(gate, subject, fmt(v), format!("{op} {}", fmt(limit)), ok),
             None if required => {
                 self.push(gate, subject, "not measured".into(), format!("{op} {}", fmt(limit)), false)
             }
             None => {}
         }
     }
+}
+
+/// Which side of its limit a gate's figure must stay on.
+#[derive(Clone, Copy)]
+enum Bound {
+    AtMost,
+    AtLeast,
+}
+
+/// Every compressed texture of a report (of baked maps, then of input textures) with its name.
+fn texture_outputs(report: &AssetReport) -> impl Iterator<Item = (&str, &TextureOutput)> {
+    let maps = report.maps.iter().filter_map(|m| m.texture.as_ref().map(|t| (m.name.as_str(), t)));
+    maps.chain(report.textures.iter().filter_map(|t| t.texture.as_ref().map(|x| (t.name.as_str(), x))))
 }
 
 fn fmt(v: f64) -> String {
@@ -83,35 +85,54 @@ fn fmt(v: f64) -> String {
 pub fn evaluate_report(g: &Gates, report: &AssetReport) -> Vec<GateResult> {
     let mut rows = Rows { asset: &report.asset, rows: Vec::new() };
     if let Some(a) = &report.atlas {
-        rows.at_most(
+        rows.compare(
+            Bound::AtMost,
             "atlas.max_overlaps",
             "atlas",
             a.overlaps.map(|v| v as f64),
             Some(g.atlas.max_overlaps as f64),
             false,
         );
-        rows.at_least(
+        rows.compare(
+            Bound::AtLeast,
             "atlas.min_utilization",
             "atlas",
             a.utilization,
             g.atlas.min_utilization.map(f64::from),
             true,
         );
-        rows.at_most("atlas.max_stretch", "atlas", a.stretch_linf, g.atlas.max_stretch.map(f64::from), true);
-        rows.at_least("atlas.min_padding", "atlas", a.min_padding, g.atlas.min_padding.map(f64::from), true);
+        rows.compare(
+            Bound::AtMost,
+            "atlas.max_stretch",
+            "atlas",
+            a.stretch_linf,
+            g.atlas.max_stretch.map(f64::from),
+            true,
+        );
+        rows.compare(
+            Bound::AtLeast,
+            "atlas.min_padding",
+            "atlas",
+            a.min_padding,
+            g.atlas.min_padding.map(f64::from),
+            true,
+        );
     }
     for m in &report.maps {
-        rows.at_most("maps.max_nan", &m.name, Some(m.nan_texels as f64), Some(g.maps.max_nan as f64), false);
+        rows.compare(
+            Bound::AtMost,
+            "maps.max_nan",
+            &m.name,
+            Some(m.nan_texels as f64),
+            Some(g.maps.max_nan as f64),
+            false,
+        );
         if m.name != "ao" {
             let limit = g.maps.max_miss_percent.map(f64::from);
-            rows.at_most("maps.max_miss_percent", &m.name, m.miss_percent, limit, true);
+            rows.compare(Bound::AtMost, "maps.max_miss_percent", &m.name, m.miss_percent, limit, true);
         }
     }
-    let outputs = report
-        .maps
-        .iter()
-        .filter_map(|m| m.texture.as_ref().map(|t| (m.name.as_str(), t)))
-        .chain(report.textures.iter().filter_map(|t| t.texture.as_ref().map(|x| (t.name.as_str(), x))));
+    let outputs = texture_outputs(report);
     for (name, t) in outputs {
         if g.textures.block_compatible {
             let ok = t.width % 4 == 0 && t.height % 4 == 0;
@@ -123,7 +144,14 @@ pub fn evaluate_report(g: &Gates, report: &AssetReport) -> Vec<GateResult> {
                 ok,
             );
         }
-        rows.at_least("textures.min_psnr", name, t.psnr_db, g.textures.min_psnr.map(f64::from), true);
+        rows.compare(
+            Bound::AtLeast,
+            "textures.min_psnr",
+            name,
+            t.psnr_db,
+            g.textures.min_psnr.map(f64::from),
+            true,
+        );
     }
     rows.rows
 }
@@ -156,11 +184,7 @@ pub fn evaluate_files(asset: &Asset, report: &AssetReport, out_dir: &Path) -> Ve
         expected.push(("height", &m.encode));
     }
     expected.extend(c.textures.iter().map(|t| (t.name.as_str(), &t.encode)));
-    let outputs = report
-        .maps
-        .iter()
-        .filter_map(|m| m.texture.as_ref().map(|t| (m.name.as_str(), t)))
-        .chain(report.textures.iter().filter_map(|t| t.texture.as_ref().map(|x| (t.name.as_str(), x))));
+    let outputs = texture_outputs(report);
     for (name, out) in outputs {
         let path = out_dir.join(&out.file);
         let tex = match kiln_bake::texture::Texture::read(&path) {
@@ -252,9 +276,9 @@ pub fn evaluate_golden(asset: &Asset, report: &AssetReport, out_dir: &Path) -> V
                 false,
             ),
             Some(v) if m.name == "normal" => {
-                rows.at_most(gate, png, Some(v), Some(golden.max_angular_error as f64), true)
+                rows.compare(Bound::AtMost, gate, png, Some(v), Some(golden.max_angular_error as f64), true)
             }
-            Some(v) => rows.at_least(gate, png, Some(v), Some(golden.min_psnr as f64), true),
+            Some(v) => rows.compare(Bound::AtLeast, gate, png, Some(v), Some(golden.min_psnr as f64), true),
         }
     }
     rows.rows
