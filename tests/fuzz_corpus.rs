@@ -25,37 +25,25 @@ fn replay(target: &str, check: fn(&[u8])) {
     eprintln!("{target}: {} corpus files replayed", files.len());
 }
 
-#[test]
-fn obj_corpus_replays_clean() {
-    replay("obj", checks::obj);
+/// One test per fuzz target, `<target>_corpus_replays_clean`, replaying `fuzz/corpus/<target>`
+/// through `checks::<target>`.
+macro_rules! corpus_tests {
+    ($($test:ident => $target:ident),* $(,)?) => {
+        $(
+            #[test]
+            fn $test() {
+                replay(stringify!($target), checks::$target);
+            }
+        )*
+    };
 }
 
-#[test]
-fn gltf_corpus_replays_clean() {
-    replay("gltf", checks::gltf);
-}
-
-#[test]
-fn raster_corpus_replays_clean() {
-    replay("raster", checks::raster);
-}
-
-#[test]
-fn dds_corpus_replays_clean() {
-    replay("dds", checks::dds);
-}
-
-#[test]
-fn ktx2_corpus_replays_clean() {
-    replay("ktx2", checks::ktx2);
-}
-
-#[test]
-fn bc_corpus_replays_clean() {
-    replay("bc", checks::bc);
-}
-
-#[test]
-fn atlas_corpus_replays_clean() {
-    replay("atlas", checks::atlas);
+corpus_tests! {
+    obj_corpus_replays_clean => obj,
+    gltf_corpus_replays_clean => gltf,
+    raster_corpus_replays_clean => raster,
+    dds_corpus_replays_clean => dds,
+    ktx2_corpus_replays_clean => ktx2,
+    bc_corpus_replays_clean => bc,
+    atlas_corpus_replays_clean => atlas,
 }
