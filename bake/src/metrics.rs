@@ -180,6 +180,17 @@ mod tests {
     use super::*;
     use crate::image::ColorSpace;
 
+    /// A linear 1×1 image whose channels are `values`.
+    fn texel(values: Vec<f32>) -> Image {
+        Image {
+            width: 1,
+            height: 1,
+            channels: values.len() as u32,
+            color_space: ColorSpace::Linear,
+            data: values,
+        }
+    }
+
     #[test]
     fn psnr_of_known_error() {
         let a = Image::new(2, 2, 1, ColorSpace::Linear, 0.5);
@@ -193,16 +204,9 @@ mod tests {
 
     #[test]
     fn channel_psnr_compares_only_the_stored_channels() {
-        let src = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5, 0.5, 0.0],
-        };
+        let src = texel(vec![0.5, 0.5, 0.0]);
         // BC5 decodes to R, G only: a wrong B in the source does not count.
-        let dec =
-            Image { width: 1, height: 1, channels: 2, color_space: ColorSpace::Linear, data: vec![0.5, 0.4] };
+        let dec = texel(vec![0.5, 0.4]);
         let p = channel_psnr(&dec, &src, stored_channels(TextureFormat::Bc5, false)).unwrap();
         assert!((p - 10.0 * (2.0 / 0.01f64).log10()).abs() < 1e-3, "{p}");
         assert_eq!(channel_psnr(&src, &src, &[0, 1, 2]), Some(f64::INFINITY));
@@ -210,21 +214,9 @@ mod tests {
 
     #[test]
     fn angular_error_of_a_tilted_map() {
-        let a = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5, 0.5, 1.0],
-        };
+        let a = texel(vec![0.5, 0.5, 1.0]);
         let d = 30f32.to_radians();
-        let b = Image {
-            width: 1,
-            height: 1,
-            channels: 3,
-            color_space: ColorSpace::Linear,
-            data: vec![0.5 + 0.5 * d.sin(), 0.5, 0.5 + 0.5 * d.cos()],
-        };
+        let b = texel(vec![0.5 + 0.5 * d.sin(), 0.5, 0.5 + 0.5 * d.cos()]);
         assert!((mean_angular_error(&a, &b).unwrap() - 30.0).abs() < 1e-3);
     }
 
@@ -232,8 +224,7 @@ mod tests {
     fn two_channel_maps_get_their_z_back() {
         assert_eq!(reconstruct_z(0.0, 0.0), 1.0);
         assert_eq!(reconstruct_z(1.0, 1.0), 0.0);
-        let rg =
-            Image { width: 1, height: 1, channels: 2, color_space: ColorSpace::Linear, data: vec![0.5, 0.5] };
+        let rg = texel(vec![0.5, 0.5]);
         assert_eq!(normal_map_rgb(&rg).data, vec![0.5, 0.5, 1.0]);
         let flat = [128u8, 128, 0, 255];
         let (mean, max) = rg8_normal_error(&flat, &flat);

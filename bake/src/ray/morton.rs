@@ -222,23 +222,14 @@ mod tests {
 
     #[test]
     fn same_valid_tree_on_any_thread_count() {
-        use crate::ray::sah::{primitive_boxes, tests::check_valid, tests::soup};
+        use crate::ray::sah::primitive_boxes;
+        use crate::ray::sah::tests::{check_valid, same_tree_on_any_thread_count, soup};
         // Large enough for the parallel code pass (2 · CHUNK).
         let tris = soup(40_000);
-        let on = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| {
-                let (refs, b, c) = primitive_boxes(&tris);
-                build(&refs, b, c)
-            })
-        };
-        let one = on(1);
-        check_valid(&one, &tris);
-        for threads in [2, 3, 8] {
-            let other = on(threads);
-            assert_eq!(one.nodes, other.nodes, "{threads} threads");
-            assert_eq!(one.prims, other.prims, "{threads} threads");
-        }
+        same_tree_on_any_thread_count(&tris, || {
+            let (refs, b, c) = primitive_boxes(&tris);
+            build(&refs, b, c)
+        });
         // Equal centroids (one grid cell): halved until leaves, still valid.
         let same = vec![[Vec3A::ZERO, Vec3A::X, Vec3A::Y]; 37];
         let (refs, b, c) = primitive_boxes(&same);

@@ -538,21 +538,31 @@ pub(super) mod tests {
         assert!(seen.iter().all(|&s| s), "a primitive is in no leaf");
     }
 
-    #[test]
-    fn parallel_build_gives_the_same_tree_on_any_thread_count() {
-        // Large enough to fork several levels (PARALLEL_ABOVE = 4096).
-        let tris = soup(40_000);
+    /// The tree `build` makes of `tris` in a pool of one thread, after checking that it is valid
+    /// and that pools of 2, 3 and 8 threads make the same one.
+    pub(in crate::ray) fn same_tree_on_any_thread_count(
+        tris: &[[Vec3A; 3]],
+        build: impl Fn() -> Bvh2 + Sync,
+    ) -> Bvh2 {
         let on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| build(&tris))
+            pool.install(&build)
         };
         let one = on(1);
-        check_valid(&one, &tris);
+        check_valid(&one, tris);
         for threads in [2, 3, 8] {
             let other = on(threads);
             assert_eq!(one.nodes, other.nodes, "{threads} threads");
             assert_eq!(one.prims, other.prims, "{threads} threads");
         }
+        one
+    }
+
+    #[test]
+    fn parallel_build_gives_the_same_tree_on_any_thread_count() {
+        // Large enough to fork several levels (PARALLEL_ABOVE = 4096).
+        let tris = soup(40_000);
+        let one = same_tree_on_any_thread_count(&tris, || build(&tris));
         // Forking changes nothing: the halves' lists, concatenated, are the serial build's
         // depth-first node order.
         let mut serial = Bvh2 { nodes: Vec::new(), prims: Vec::new() };
