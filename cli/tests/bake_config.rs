@@ -21,9 +21,7 @@ fn config_bad_value_in_one_asset_stops_the_whole_run() {
     let dir = scratch("badvalue");
     write(&dir, "a/a.bake.toml", "schema = 1\n[inputs]\nlow = \"low.obj\"\n");
     write(&dir, "b/b.bake.toml", "schema = 1\n[inputs]\nlow = \"low.obj\"\n[atlas]\nresolution = 0\n");
-    let o = run_in(&dir, &["bake", "."]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).contains("b/b.bake.toml:5:14: `atlas.resolution`: invalid value 0"), "{}", text(&o));
+    assert_refused_in(&dir, &["bake", "."], "b/b.bake.toml:5:14: `atlas.resolution`: invalid value 0");
     assert!(!dir.join("a/out").exists());
 }
 
@@ -31,9 +29,7 @@ fn config_bad_value_in_one_asset_stops_the_whole_run() {
 fn missing_required_field_names_it() {
     let dir = scratch("missing");
     write(&dir, "x.bake.toml", "schema = 1\n[[textures]]\nfile = \"a.png\"\n[inputs]\nlow = \"l.obj\"\n");
-    let o = run_in(&dir, &["config", "x.bake.toml"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).contains("x.bake.toml: missing `textures[0].role`"), "{}", text(&o));
+    assert_refused_in(&dir, &["config", "x.bake.toml"], "x.bake.toml: missing `textures[0].role`");
 }
 
 #[test]
@@ -147,9 +143,11 @@ fn folder_defaults_are_overridden_and_paths_rebased() {
     assert_eq!(v["maps"]["ao"]["format"], "bc4");
     // A typo in a kiln.toml is reported against that file.
     write(&dir, "props/kiln.toml", "schema = 1\n[maps.ao]\nsamples = 64\nmax_distanse = 1\n");
-    let o = run_in(&dir, &["config", "props/rock/rock.bake.toml"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).contains("props/kiln.toml:4:1: `maps.ao.max_distanse`"), "{}", text(&o));
+    assert_refused_in(
+        &dir,
+        &["config", "props/rock/rock.bake.toml"],
+        "props/kiln.toml:4:1: `maps.ao.max_distanse`",
+    );
 }
 
 #[test]
@@ -176,9 +174,7 @@ fn roles_fix_colour_space_and_default_format() {
     assert_eq!(row(3), ("linear", "bc1"), "an explicit format overrides the role's");
     // A one-channel format for a normal map is refused.
     write(&dir, "u.bake.toml", "schema = 1\n[inputs]\nlow = \"l.obj\"\n[[textures]]\nfile = \"n.png\"\nrole = \"normal\"\nformat = \"bc4\"\n");
-    let o = run_in(&dir, &["config", "u.bake.toml"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).contains("textures[0].format"), "{}", text(&o));
+    assert_refused_in(&dir, &["config", "u.bake.toml"], "textures[0].format");
 }
 
 #[test]

@@ -7,7 +7,7 @@
 mod support;
 
 use std::path::Path;
-use support::{fixtures, run_in, scratch, text, write};
+use support::{fixtures, run_in, scratch, subcommands, text, write};
 
 /// One subcommand's arguments (without the output flags), run in the scratch folder.
 struct Case {
@@ -62,15 +62,7 @@ fn every_subcommand_takes_json_quiet_and_report() {
     let dir = scratch("common-flags");
     setup(&dir);
     // Subcommands the test covers must be every subcommand `kiln --help` lists.
-    let help = run_in(&dir, &["--help"]);
-    let listed: Vec<String> = String::from_utf8_lossy(&help.stdout)
-        .lines()
-        .skip_while(|l| !l.starts_with("Commands:"))
-        .skip(1)
-        .take_while(|l| l.starts_with("  "))
-        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
-        .filter(|c| c != "help")
-        .collect();
+    let listed = subcommands();
     let mut covered: Vec<String> = cases().iter().map(|c| c.name.to_string()).collect();
     covered.sort();
     let mut listed_sorted = listed.clone();

@@ -158,6 +158,19 @@ fn assert_no_new_nulls(what: &str, report: &serde_json::Value, clean: &serde_jso
     assert!(new.is_empty(), "{what}: null (NaN?) fields {new:?} in {report}");
 }
 
+/// [`assert_no_new_nulls`], and the report's `section` counts the defect `key` at least once.
+fn assert_report_counts(
+    what: &str,
+    report: &serde_json::Value,
+    clean: &serde_json::Value,
+    section: &str,
+    key: &str,
+) {
+    assert_no_new_nulls(what, report, clean);
+    let count = report[section][key].as_u64().unwrap();
+    assert!(count > 0, "{what} must count {key} in {section}: {report}");
+}
+
 /// Every texel of an image file is finite.
 fn assert_finite_image(path: &Path) {
     let (img, _) = kiln_bake::io::image::read_image(path, kiln_bake::ColorSpace::Linear)
@@ -270,23 +283,22 @@ fn degenerate_meshes_bake_through_ao_normal_and_bake_without_nan() {
         ok(&dir, name, &["atlas", &s(&input), "-o", &s(&glb), "--resolution", "128"]);
 
         let r = ao(&glb, name);
-        assert_no_new_nulls(&format!("{name}: ao report"), &r, &clean_ao);
-        assert!(r["geometry"][key].as_u64().unwrap() > 0, "{name}: ao report must count {key}: {r}");
+        assert_report_counts(&format!("{name}: ao report"), &r, &clean_ao, "geometry", key);
         if name == "zero_area_soup" {
             assert_eq!(r["skipped_triangles"], triangles, "{name}: every triangle skipped: {r}");
             assert_eq!(r["texels"], 0, "{r}");
         }
 
         let r = normal(&glb, &cube_obj, &format!("{name}-as-low"));
-        assert_no_new_nulls(&format!("{name} as low: normal report"), &r, &clean_normal);
-        assert!(r["low_geometry"][key].as_u64().unwrap() > 0, "{name}: normal report must count {key}: {r}");
+        let what = format!("{name} as low: normal report");
+        assert_report_counts(&what, &r, &clean_normal, "low_geometry", key);
         if name == "zero_area_soup" {
             assert_eq!(r["skipped_low_triangles"], triangles, "{r}");
             assert_eq!(r["texels_baked"], 0, "{r}");
         }
         let r = normal(&cube_glb, &input, &format!("{name}-as-high"));
-        assert_no_new_nulls(&format!("{name} as high: normal report"), &r, &clean_normal);
-        assert!(r["high_geometry"][key].as_u64().unwrap() > 0, "{name}: normal report must count {key}: {r}");
+        let what = format!("{name} as high: normal report");
+        assert_report_counts(&what, &r, &clean_normal, "high_geometry", key);
         if name == "zero_area_soup" {
             assert_eq!(r["texels_missed"], r["texels_baked"], "nothing to hit: every texel misses: {r}");
         }

@@ -6,24 +6,10 @@ mod support;
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
-use support::{kiln, text};
+use support::{kiln, subcommands, text};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The subcommands `kiln --help` lists (without `help`).
-fn subcommands() -> Vec<String> {
-    let o = kiln().arg("--help").output().unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .skip_while(|l| !l.starts_with("Commands:"))
-        .skip(1)
-        .take_while(|l| l.starts_with("  "))
-        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
-        .filter(|c| c != "help")
-        .collect()
 }
 
 /// The long flags of an options list in `--help` output (lines starting with `-x, --flag` or

@@ -5,10 +5,7 @@ mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn kiln() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_kiln"))
-}
+use support::kiln;
 
 fn shared() -> Option<PathBuf> {
     support::shared_path("")

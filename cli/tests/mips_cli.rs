@@ -8,10 +8,7 @@ use kiln_bake::io::image::read_image;
 use kiln_bake::texture::{Texture, TextureFormat};
 use std::path::PathBuf;
 use std::process::Command;
-
-fn kiln() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_kiln"))
-}
+use support::kiln;
 
 fn fixture(name: &str) -> Option<PathBuf> {
     support::shared_path(&format!("fixtures/images/{name}"))

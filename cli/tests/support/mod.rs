@@ -21,9 +21,30 @@ pub fn kiln() -> Command {
     c
 }
 
+/// The subcommands `kiln --help` lists (without `help`), in its order.
+pub fn subcommands() -> Vec<String> {
+    let o = kiln().arg("--help").output().expect("kiln runs");
+    assert!(o.status.success(), "{}", text(&o));
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|c| c != "help")
+        .collect()
+}
+
 /// Runs kiln with `args` in `dir`.
 pub fn run_in(dir: &Path, args: &[&str]) -> Output {
     kiln().current_dir(dir).args(args).output().expect("kiln runs")
+}
+
+/// Runs kiln with `args` in `dir` and asserts that it refuses: exit 2, `message` in its output.
+pub fn assert_refused_in(dir: &Path, args: &[&str], message: &str) {
+    let o = run_in(dir, args);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains(message), "{}", text(&o));
 }
 
 /// A fresh, empty scratch folder for one test (with a `.git` marker so kiln.toml search stops
