@@ -93,20 +93,29 @@ impl AoSettings {
         self.max_distance.unwrap_or_else(|| DEFAULT_DISTANCE_FRACTION * mesh.bounds().diagonal())
     }
 
-    fn check(&self) -> Result<()> {
+    /// The first setting out of its range, as its flag and what is wrong with it: `samples` at
+    /// least 1, a given `max_distance` positive, `noise_threshold` in [0, 1).
+    pub fn problem(&self) -> Option<(&'static str, String)> {
         if self.samples == 0 {
-            return Err(Error::Invalid("--samples must be at least 1".into()));
+            return Some(("--samples", "must be at least 1".into()));
         }
         if let Some(d) = self.max_distance {
             if d.is_nan() || d <= 0.0 {
-                return Err(Error::Invalid(format!("--max-distance must be positive (got {d})")));
+                return Some(("--max-distance", format!("must be positive (got {d})")));
             }
         }
         let t = self.noise_threshold;
         if !(t.is_finite() && (0.0..1.0).contains(&t)) {
-            return Err(Error::Invalid(format!("--noise-threshold must be in [0, 1) (got {t})")));
+            return Some(("--noise-threshold", format!("must be in [0, 1) (got {t})")));
         }
-        Ok(())
+        None
+    }
+
+    fn check(&self) -> Result<()> {
+        match self.problem() {
+            Some((flag, what)) => Err(Error::Invalid(format!("{flag} {what}"))),
+            None => Ok(()),
+        }
     }
 }
 

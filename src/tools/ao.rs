@@ -96,17 +96,14 @@ pub struct Report {
 /// Checks the request, bakes and writes the output.
 pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
     let start = Instant::now();
-    if req.samples == 0 {
-        return Err(Error::Input("--samples: must be at least 1".into()));
-    }
-    if let Some(d) = req.max_distance {
-        if d.is_nan() || d <= 0.0 {
-            return Err(Error::Input(format!("--max-distance: must be positive (got {d})")));
-        }
-    }
-    let t = req.noise_threshold;
-    if !(t.is_finite() && (0.0..1.0).contains(&t)) {
-        return Err(Error::Input(format!("--noise-threshold: must be in [0, 1) (got {t})")));
+    let settings = AoSettings {
+        samples: req.samples,
+        max_distance: req.max_distance,
+        dilate: req.dilate,
+        noise_threshold: req.noise_threshold,
+    };
+    if let Some((flag, what)) = settings.problem() {
+        return Err(Error::Input(format!("{flag}: {what}")));
     }
     let ext = extension(&req.output);
     match (req.per_vertex, ext.as_str()) {
@@ -123,12 +120,6 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
     }
     let occluders: Vec<Mesh> = req.occluders.iter().map(|p| read_mesh(p)).collect::<Result<_, _>>()?;
     let occluder_refs: Vec<&Mesh> = occluders.iter().collect();
-    let settings = AoSettings {
-        samples: req.samples,
-        max_distance: req.max_distance,
-        dilate: req.dilate,
-        noise_threshold: req.noise_threshold,
-    };
     let mut report = Report {
         input: req.mesh.display().to_string(),
         output: req.output.display().to_string(),
