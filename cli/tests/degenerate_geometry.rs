@@ -289,18 +289,24 @@ fn degenerate_meshes_bake_through_ao_normal_and_bake_without_nan() {
             assert_eq!(r["texels"], 0, "{r}");
         }
 
-        let r = normal(&glb, &cube_obj, &format!("{name}-as-low"));
-        let what = format!("{name} as low: normal report");
-        assert_report_counts(&what, &r, &clean_normal, "low_geometry", key);
-        if name == "zero_area_soup" {
-            assert_eq!(r["skipped_low_triangles"], triangles, "{r}");
-            assert_eq!(r["texels_baked"], 0, "{r}");
-        }
-        let r = normal(&cube_glb, &input, &format!("{name}-as-high"));
-        let what = format!("{name} as high: normal report");
-        assert_report_counts(&what, &r, &clean_normal, "high_geometry", key);
-        if name == "zero_area_soup" {
-            assert_eq!(r["texels_missed"], r["texels_baked"], "nothing to hit: every texel misses: {r}");
+        // The broken mesh as the low mesh (onto the cube), then as the high one (from the cube).
+        for (side, low, high) in [("low", &glb, &cube_obj), ("high", &cube_glb, &input)] {
+            let r = normal(low, high, &format!("{name}-as-{side}"));
+            let what = format!("{name} as {side}: normal report");
+            assert_report_counts(&what, &r, &clean_normal, &format!("{side}_geometry"), key);
+            match (name, side) {
+                ("zero_area_soup", "low") => {
+                    assert_eq!(r["skipped_low_triangles"], triangles, "{r}");
+                    assert_eq!(r["texels_baked"], 0, "{r}");
+                }
+                ("zero_area_soup", _) => {
+                    assert_eq!(
+                        r["texels_missed"], r["texels_baked"],
+                        "nothing to hit: every texel misses: {r}"
+                    )
+                }
+                _ => {}
+            }
         }
 
         let (r, _) = bake(&format!("{name}.obj"), name);

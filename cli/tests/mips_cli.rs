@@ -8,23 +8,16 @@ use kiln_bake::io::image::read_image;
 use kiln_bake::texture::{Texture, TextureFormat};
 use std::path::PathBuf;
 use std::process::Command;
-use support::kiln;
+use support::{kiln, scratch};
 
 fn fixture(name: &str) -> Option<PathBuf> {
     support::shared_path(&format!("fixtures/images/{name}"))
 }
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("kiln-mips-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 #[test]
 fn folder_output_holds_one_png_per_level_with_the_report() {
     let Some(img) = fixture("grass_cutout.png") else { return };
-    let dir = tmp_dir("folder");
+    let dir = scratch("mips-folder");
     let out = dir.join("levels/");
     let report = dir.join("r.json");
     let st = kiln()
@@ -55,7 +48,7 @@ fn folder_output_holds_one_png_per_level_with_the_report() {
 #[test]
 fn texture_outputs_hold_the_full_chain() {
     let Some(img) = fixture("chelsea.png") else { return };
-    let dir = tmp_dir("tex");
+    let dir = scratch("mips-tex");
     for name in ["c.ktx2", "c.dds"] {
         let path = dir.join(name);
         let st =
@@ -79,7 +72,7 @@ fn texture_outputs_hold_the_full_chain() {
 #[test]
 fn outputs_are_byte_identical_on_one_and_two_threads() {
     let Some(img) = fixture("horse.png") else { return };
-    let dir = tmp_dir("threads");
+    let dir = scratch("mips-threads");
     let mut bytes = Vec::new();
     for threads in ["1", "2"] {
         let path = dir.join(format!("h{threads}.ktx2"));
@@ -100,7 +93,7 @@ fn outputs_are_byte_identical_on_one_and_two_threads() {
 
 #[test]
 fn normal_maps_are_written_linear() {
-    let dir = tmp_dir("normal");
+    let dir = scratch("mips-normal");
     // A flat-ish normal map made here: (0.5, 0.5, 1) with a bump.
     let mut n = kiln_bake::image::Image::new(32, 16, 3, ColorSpace::Linear, 0.5);
     for (i, t) in n.data.chunks_exact_mut(3).enumerate() {
@@ -129,7 +122,7 @@ fn normal_maps_are_written_linear() {
 
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
-    let dir = tmp_dir("bad");
+    let dir = scratch("mips-bad");
     let not_image = dir.join("not.png");
     std::fs::write(&not_image, b"hello").unwrap();
     let cases: Vec<(Vec<String>, &str)> = vec![
@@ -203,7 +196,7 @@ fn eight_bit_png_chain_equals_the_float_chain_quantised() {
         })
         .collect();
     let src = Image { width: w, height: h, channels: 4, color_space: ColorSpace::Srgb, data };
-    let dir = tmp_dir("eight-bit");
+    let dir = scratch("mips-eight-bit");
     let png = dir.join("in.png");
     std::fs::write(
         &png,
