@@ -4,7 +4,7 @@
 
 mod support;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn kiln(args: &[&str], threads: &str) -> Output {
@@ -19,6 +19,15 @@ fn tmp_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("kiln-ao-cli-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// Runs `kiln ao <mesh> -o <output> <extra> --quiet` on two threads; it must succeed.
+fn ao_on_two_threads(mesh: &Path, output: &Path, extra: &[&str]) {
+    let mut args = vec!["ao", mesh.to_str().unwrap(), "-o", output.to_str().unwrap()];
+    args.extend(extra);
+    args.push("--quiet");
+    let out = kiln(&args, "2");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
@@ -52,38 +61,11 @@ fn ao_exr_and_per_vertex_glb() {
     let Some(spot) = spot() else { return };
     let dir = tmp_dir("exr");
     let exr = dir.join("ao.exr");
-    let out = kiln(
-        &[
-            "ao",
-            spot.to_str().unwrap(),
-            "-o",
-            exr.to_str().unwrap(),
-            "--resolution",
-            "64",
-            "--samples",
-            "8",
-            "--quiet",
-        ],
-        "2",
-    );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    ao_on_two_threads(&spot, &exr, &["--resolution", "64", "--samples", "8"]);
     let (img, _) = kiln_bake::io::image::read_image(&exr, kiln_bake::ColorSpace::Linear).unwrap();
     assert_eq!((img.width, img.height), (64, 64));
     let glb = dir.join("ao.glb");
-    let out = kiln(
-        &[
-            "ao",
-            spot.to_str().unwrap(),
-            "-o",
-            glb.to_str().unwrap(),
-            "--per-vertex",
-            "--samples",
-            "32",
-            "--quiet",
-        ],
-        "2",
-    );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    ao_on_two_threads(&spot, &glb, &["--per-vertex", "--samples", "32"]);
     let bytes = std::fs::read(&glb).unwrap();
     assert!(bytes.windows(7).any(|w| w == b"COLOR_0"), "COLOR_0 missing");
 }
