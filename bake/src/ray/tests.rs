@@ -119,6 +119,13 @@ fn check(scenes: &[&Scene; 2], tris: &[Option<Prepared>], o: Vec3, d: Vec3, tmax
     want.is_some()
 }
 
+/// A soup of `n` random triangles: its [`scene_pair`] and its triangles for the brute force.
+fn soup_scenes(rng: &mut Rng, n: usize) -> (Scene, Scene, Vec<Option<Prepared>>) {
+    let mesh = soup(rng, n);
+    let (a, b) = scene_pair(&[&mesh]);
+    (a, b, all_triangles(&[&mesh]))
+}
+
 fn scene_pair(meshes: &[&Mesh]) -> (Scene, Scene) {
     scene_pair_with(meshes, BuildQuality::Sah)
 }
@@ -223,9 +230,7 @@ fn rays_leaving_a_surface_skip_their_triangle() {
 #[test]
 fn max_distance_is_exclusive() {
     let mut rng = Rng(3);
-    let mesh = soup(&mut rng, 300);
-    let (a, b) = scene_pair(&[&mesh]);
-    let tris = all_triangles(&[&mesh]);
+    let (a, b, tris) = soup_scenes(&mut rng, 300);
     let mut tested = 0;
     for _ in 0..400 {
         let o = rng.point(-1.5, 1.5);
@@ -357,9 +362,7 @@ fn coincident_triangles_tie_to_the_lowest_id_and_deep_trees_traverse() {
 #[test]
 fn closest_hit_where_filters_and_matches_brute_force() {
     let mut rng = Rng(99);
-    let mesh = soup(&mut rng, 400);
-    let (a, b) = scene_pair(&[&mesh]);
-    let tris = all_triangles(&[&mesh]);
+    let (a, b, tris) = soup_scenes(&mut rng, 400);
     for _ in 0..500 {
         let (o, d) = (rng.point(-1.5, 1.5), rng.dir());
         // Odd ids only: brute force over odd ids.
@@ -392,9 +395,7 @@ fn batch_queries_match_single_queries() {
 #[allow(clippy::needless_range_loop)]
 fn bundles_match_single_queries_on_both_kernels() {
     let mut rng = Rng(0x5eed);
-    let mesh = soup(&mut rng, 300);
-    let (a, b) = scene_pair(&[&mesh]);
-    let tris = all_triangles(&[&mesh]);
+    let (a, b, tris) = soup_scenes(&mut rng, 300);
     let (mut hit, mut missed) = (0, 0);
     for k in 0..300 {
         let o = rng.point(-1.5, 1.5);
