@@ -177,7 +177,9 @@ fn bad_input_exits_2_and_writes_nothing() {
     }
     let leftovers: Vec<_> =
         std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
-    assert!(leftovers.iter().all(|n| n == "not.png" || n == "small_mask.png"), "{leftovers:?}");
+    // Only the inputs remain (and `scratch`'s `.git` marker).
+    let inputs = ["not.png", "small_mask.png", ".git"];
+    assert!(leftovers.iter().all(|n| inputs.iter().any(|i| n == *i)), "{leftovers:?}");
 }
 
 #[test]
