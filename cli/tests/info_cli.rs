@@ -4,7 +4,6 @@
 mod support;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use support::kiln;
 
 fn shared() -> Option<PathBuf> {

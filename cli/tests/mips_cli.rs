@@ -7,7 +7,6 @@ use kiln_bake::image::ColorSpace;
 use kiln_bake::io::image::read_image;
 use kiln_bake::texture::{Texture, TextureFormat};
 use std::path::PathBuf;
-use std::process::Command;
 use support::{kiln, scratch};
 
 fn fixture(name: &str) -> Option<PathBuf> {
