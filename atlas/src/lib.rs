@@ -268,7 +268,7 @@ fn check_input(input: &AtlasInput, options: &AtlasOptions) -> Result<(), AtlasEr
     if !(4..=32768).contains(&r) {
         return Err(AtlasError::InvalidOption(format!("resolution {r} is outside 4..=32768")));
     }
-    if options.block_align && r % 4 != 0 {
+    if options.block_align && !r.is_multiple_of(4) {
         return Err(AtlasError::InvalidOption(format!(
             "--block-align needs a resolution divisible by 4, not {r}"
         )));

@@ -253,8 +253,9 @@ pub fn verify_normal_map(
         ));
     }
     let stride = opts.stride.max(1);
-    let keep =
-        |x: u32, y: u32| x % stride == 0 && y % stride == 0 && mask.is_none_or(|m| m.texel(x, y)[0] > 0.5);
+    let keep = |x: u32, y: u32| {
+        x.is_multiple_of(stride) && y.is_multiple_of(stride) && mask.is_none_or(|m| m.texel(x, y)[0] > 0.5)
+    };
     let texels = decode_map(low, map, opts.y_down, opts.object_space, keep)?;
     let averaged = (opts.ray_normals == RayNormals::Averaged).then(|| crate::normals::smooth_normals(low));
     let results: Vec<Option<Option<f32>>> = texels

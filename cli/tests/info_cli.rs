@@ -81,7 +81,7 @@ fn glb(index_count: u64) -> Vec<u8> {
         "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0
     });
     let mut json = serde_json::to_vec(&doc).unwrap();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();

@@ -406,7 +406,7 @@ pub fn atlas(data: &[u8]) {
     let options = kiln_atlas::AtlasOptions {
         resolution,
         padding,
-        block_align: flags & 1 != 0 && resolution % 4 == 0,
+        block_align: flags & 1 != 0 && resolution.is_multiple_of(4),
         ..Default::default()
     };
     let atlas = match kiln_atlas::generate(&input, &options) {

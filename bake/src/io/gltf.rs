@@ -654,7 +654,7 @@ pub fn encode_glb(mesh: &Mesh, extras: &MeshExtras) -> Result<Vec<u8>> {
     let mut meshes = Vec::new();
     let mut nodes = Vec::new();
     let mut push_view = |bin: &mut Vec<u8>, data: &[u8], target: u32| -> usize {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": data.len(), "target": target}));
@@ -731,7 +731,7 @@ pub fn encode_glb(mesh: &Mesh, extras: &MeshExtras) -> Result<Vec<u8>> {
         meshes.push(json!({"name": name, "primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "mode": 4}]}));
         nodes.push(json!({"name": name, "mesh": meshes.len() - 1}));
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let node_ids: Vec<usize> = (0..nodes.len()).collect();

@@ -466,9 +466,9 @@ fn two_ray_closest_hits_match_single_rays() {
             o[i % 2] = Vec3::new(f32::NAN, 0.0, 0.0);
         }
         for s in [&a, &b] {
-            let want =
-                [0, 1].map(|j| s.closest_hit_where(o[j], d[j], tmax[j], |id| (id + j as u32) % 3 != 0));
-            let got = s.closest_hit2_inline(o, d, tmax, |j, id| (id + j as u32) % 3 != 0);
+            let want = [0, 1]
+                .map(|j| s.closest_hit_where(o[j], d[j], tmax[j], |id| !(id + j as u32).is_multiple_of(3)));
+            let got = s.closest_hit2_inline(o, d, tmax, |j, id| !(id + j as u32).is_multiple_of(3));
             assert_eq!(got, want, "ray pair {i}");
         }
     }
