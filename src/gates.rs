@@ -304,7 +304,8 @@ pub struct Checked {
 }
 
 impl Checked {
-    fn new(rows: Vec<CheckedRow>) -> Checked {
+    /// The outcome of these rows (e.g. those of several reports and configs together).
+    pub fn from_rows(rows: Vec<CheckedRow>) -> Checked {
         let failed = rows.iter().filter(|r| !r.result.passed).count();
         Checked { rows, failed }
     }
@@ -333,7 +334,7 @@ pub fn check_report(path: &Path, overrides: &[String]) -> Result<Checked, crate:
     let file = path.display().to_string();
     let rows =
         evaluate_report(&gates, &report).into_iter().map(|r| CheckedRow { file: file.clone(), result: r });
-    Ok(Checked::new(rows.collect()))
+    Ok(Checked::from_rows(rows.collect()))
 }
 
 /// Every gate of the assets named by `inputs` (configs, or folders searched for them), baked
@@ -380,5 +381,5 @@ pub fn check_assets(
             rows.push(CheckedRow { file: shown.clone(), result: r });
         }
     }
-    Ok(Checked::new(rows))
+    Ok(Checked::from_rows(rows))
 }

@@ -58,13 +58,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if !configs.is_empty() {
         rows.extend(gates::check_assets(&configs, args.out.as_deref(), &args.gates)?.rows);
     }
-    let failed = rows.iter().filter(|r| !r.result.passed).count();
-    let summary = Summary { passed: rows.len() - failed, failed, gates: rows };
+    let checked = gates::Checked::from_rows(rows);
+    let summary = Summary { passed: checked.passed(), failed: checked.failed, gates: checked.rows };
     args.common.finish(&summary, || {
         print_table(&summary.gates);
-        println!("kiln check: {} gate(s) passed, {failed} failed", summary.passed);
+        println!("kiln check: {} gate(s) passed, {} failed", summary.passed, summary.failed);
     })?;
-    if failed > 0 {
+    if summary.failed > 0 {
         Err(CliError::CheckFailed)
     } else {
         Ok(())
