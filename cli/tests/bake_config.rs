@@ -9,8 +9,7 @@ use support::*;
 fn config_typo_exits_2_with_line_and_column() {
     let dir = scratch("typo");
     write(&dir, "a/crate.bake.toml", "schema = 1\n[inputs]\nlow = \"low.obj\"\n\n[maps.ao]\nsampels = 64\n");
-    let o = run_in(&dir, &["bake", "a"]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run_expect(&dir, &["bake", "a"], 2);
     let t = text(&o);
     assert!(t.contains("kiln: a/crate.bake.toml:6:1: `maps.ao.sampels`: unknown field `sampels`"), "{t}");
     assert!(!dir.join("a/out").exists(), "a bad config must bake nothing");
@@ -38,8 +37,7 @@ fn normal_map_without_high_poly_exits_2_naming_the_file_and_field() {
     write(&dir, "n.bake.toml", "schema = 1\n[inputs]\nlow = \"l.obj\"\n[maps.normal]\n");
     write(&dir, "h.bake.toml", "schema = 1\n[inputs]\nlow = \"l.obj\"\n[maps.height]\n");
     for (file, cmd) in [("n.bake.toml", "bake"), ("h.bake.toml", "bake"), ("n.bake.toml", "config")] {
-        let o = run_in(&dir, &[cmd, file]);
-        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        let o = run_expect(&dir, &[cmd, file], 2);
         let t = text(&o);
         assert!(t.contains(&format!("kiln: {file}: missing `inputs.high`")), "{t}");
     }
@@ -91,8 +89,7 @@ fn cage_and_ray_keys_reach_the_normal_baker() {
     write(&dir, "averaged.bake.toml", &config("flat.obj", "", "ray_normals = \"averaged\""));
     write(&dir, "nearest.bake.toml", &config(&crate_low, "", "hit = \"nearest\""));
     write(&dir, "wrong.bake.toml", &config(&crate_low, "cage = \"wrong.obj\"", ""));
-    let o = run_in(&dir, &["bake", "wrong.bake.toml"]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run_expect(&dir, &["bake", "wrong.bake.toml"], 2);
     assert!(
         text(&o).contains("wrong.bake.toml: `inputs.cage` has 43 triangles but `inputs.low` has 44"),
         "{}",
@@ -104,8 +101,7 @@ fn cage_and_ray_keys_reach_the_normal_baker() {
     assert_eq!(v["maps"]["normal"]["ray_normals"], "interpolated");
     let mut maps = Vec::new();
     for name in ["plain", "caged", "flat", "averaged", "nearest"] {
-        let o = run_in(&dir, &["bake", &format!("{name}.bake.toml")]);
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        run_expect(&dir, &["bake", &format!("{name}.bake.toml")], 0);
         let out = dir.join("out").join(name);
         let report: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
@@ -131,8 +127,7 @@ fn folder_defaults_are_overridden_and_paths_rebased() {
         "props/rock/rock.bake.toml",
         "schema = 1\n[inputs]\nlow = \"rock.obj\"\n[maps.ao]\ndilate = 4\n",
     );
-    let o = run_in(&dir, &["config", "props/rock/rock.bake.toml", "--json"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run_expect(&dir, &["config", "props/rock/rock.bake.toml", "--json"], 0);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["name"], "rock");
     assert_eq!(v["maps"]["ao"]["samples"], 64, "nearer kiln.toml wins");
@@ -162,8 +157,7 @@ fn roles_fix_colour_space_and_default_format() {
          [[textures]]\nfile = \"r.png\"\nrole = \"roughness\"\n\
          [[textures]]\nfile = \"m.png\"\nrole = \"orm\"\nformat = \"bc1\"\n",
     );
-    let o = run_in(&dir, &["config", "t.bake.toml", "--json"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run_expect(&dir, &["config", "t.bake.toml", "--json"], 0);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let t = &v["textures"];
     let row = |i: usize| (t[i]["color_space"].as_str().unwrap(), t[i]["format"].as_str().unwrap());
@@ -184,8 +178,7 @@ fn documented_schema_example_is_a_valid_config() {
     let example = section.split("```toml\n").nth(1).unwrap().split("```").next().unwrap();
     let dir = scratch("readme");
     write(&dir, "crate.bake.toml", example);
-    let o = run_in(&dir, &["config", "crate.bake.toml", "--json"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run_expect(&dir, &["config", "crate.bake.toml", "--json"], 0);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["maps"]["ao"]["samples"], 256);
     assert_eq!(v["textures"][0]["mips"]["wrap"], "repeat");

@@ -50,8 +50,7 @@ fn inputs_and_outputs_outside_the_confining_folder_are_refused() {
     let o = kiln().args(&args).output().unwrap();
     assert_refused(&o, &config, "inputs.low", &[pack_dir.join("a/out"), dir.join("out")]);
     // Unconfined, the same config bakes: the refusal is the confinement's.
-    let o = run_in(&dir, &["bake", config.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config.to_str().unwrap()], 0);
 
     // A symlink inside the pack that leads out of it.
     let (dir, pack_dir, config) = pack("symlink", INSIDE);
@@ -90,13 +89,11 @@ fn inputs_and_outputs_outside_the_confining_folder_are_refused() {
 #[test]
 fn confine_needs_root_and_belongs_in_a_kiln_toml() {
     let (dir, pack_dir, config) = pack("misplaced", &format!("confine = true\n{INSIDE}"));
-    let o = run_in(&dir, &["bake", config.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run_expect(&dir, &["bake", config.to_str().unwrap()], 2);
     assert!(text(&o).contains("`confine` belongs in a kiln.toml"), "{}", text(&o));
     write(&pack_dir, "a/a.bake.toml", &format!("schema = 1\n{INSIDE}"));
     write(&pack_dir, "kiln.toml", "schema = 1\nconfine = true\n");
-    let o = run_in(&dir, &["bake", config.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run_expect(&dir, &["bake", config.to_str().unwrap()], 2);
     assert!(text(&o).contains("`confine` needs `root = true`"), "{}", text(&o));
     assert!(!pack_dir.join("a/out").exists());
 }
@@ -115,20 +112,17 @@ fn a_confined_asset_inside_its_folder_bakes_and_its_mesh_may_refer_anywhere_insi
     assert_eq!(o.status.code(), Some(2), "unconfined, the buffer is outside the mesh's folder: {}", text(&o));
     assert!(text(&o).contains("resolves outside the folder"), "{}", text(&o));
 
-    let o = run_in(&dir, &["bake", config.to_str().unwrap(), "--confine", pack_dir.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config.to_str().unwrap(), "--confine", pack_dir.to_str().unwrap()], 0);
     assert!(pack_dir.join("a/out/a/a.glb").is_file());
     assert!(pack_dir.join("a/out/a/.kiln-stamp.json").is_file());
 
     // The same through `confine = true` in the pack's root kiln.toml.
     write(&pack_dir, "kiln.toml", "schema = 1\nroot = true\nconfine = true\n");
-    let o = run_in(&dir, &["bake", config.to_str().unwrap(), "--force"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config.to_str().unwrap(), "--force"], 0);
     // And a buffer outside the confining folder is still refused.
     std::fs::write(dir.join("tri.bin"), bad_fixtures::triangle_bin([0.0; 3])).unwrap();
     let gltf = bad_fixtures::triangle_json(3, 0, Some("../../tri.bin"));
     std::fs::write(pack_dir.join("a/tri.gltf"), serde_json::to_vec(&gltf).unwrap()).unwrap();
-    let o = run_in(&dir, &["bake", config.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run_expect(&dir, &["bake", config.to_str().unwrap()], 2);
     assert!(text(&o).contains("resolves outside the asset root"), "{}", text(&o));
 }

@@ -38,8 +38,7 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
     let dir = scratch("example-bake");
     let config = fixtures().join("crate/crate.bake.toml");
     let config = config.to_str().unwrap();
-    let o = run_in(&dir, &["bake", config, "--out", "a", "--jobs", "1"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config, "--out", "a", "--jobs", "1"], 0);
     let out = dir.join("a/crate");
     for f in [
         "crate.glb",
@@ -63,8 +62,7 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
     normal_and_height_maps_are_right(&out, &report);
 
     // Byte-identical outputs on another thread count.
-    let o = run_in(&dir, &["bake", config, "--out", "b", "--jobs", "2"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config, "--out", "b", "--jobs", "2"], 0);
     for f in [
         "crate.glb",
         "crate_atlas.png",
@@ -80,24 +78,19 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
         );
     }
 
-    let o = run_in(&dir, &["check", config, "--out", "a"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_utilization=0.99"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    run_expect(&dir, &["check", config, "--out", "a"], 0);
+    let o = run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_utilization=0.99"], 1);
     let t = String::from_utf8_lossy(&o.stdout);
     let row = t.lines().find(|l| l.contains("atlas.min_utilization")).unwrap();
     assert!(row.contains(">= 0.9900") && row.ends_with("FAIL"), "{t}");
     // The atlas padding is measured (4 texels asked for, at least 4 found).
     assert!(report["atlas"]["min_padding"].as_f64().unwrap() >= 4.0, "{:#}", report["atlas"]);
-    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_padding=4"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_padding=40"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_padding=4"], 0);
+    let o = run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.min_padding=40"], 1);
     let t = String::from_utf8_lossy(&o.stdout);
     let row = t.lines().find(|l| l.contains("atlas.min_padding")).unwrap();
     assert!(row.contains(">= 40") && row.ends_with("FAIL") && !row.contains("not measured"), "{t}");
-    let o = run_in(&dir, &["check", "a/crate/report.json", "--gate", "textures.min_psnr=99"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = run_expect(&dir, &["check", "a/crate/report.json", "--gate", "textures.min_psnr=99"], 1);
     assert!(text(&o).contains("textures.min_psnr"));
 }
 
@@ -113,8 +106,7 @@ fn a_killed_bake_leaves_the_previous_outputs_intact() {
         format!("schema = 1\nname = \"k\"\n[inputs]\nlow = \"crate_low.obj\"\noccluders = [\"ground.obj\"]\n[atlas]\nresolution = 256\n[maps.ao]\nsamples = {samples}\nnoise_threshold = 0.0\n")
     };
     write(&dir, "k.bake.toml", &config(8));
-    let o = run_in(&dir, &["bake", "."]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", "."], 0);
     let before = snapshot(&dir.join("out"));
     // A bake that takes far longer than the wait below, killed while it computes.
     write(&dir, "k.bake.toml", &config(65536));

@@ -30,8 +30,7 @@ fn status_lines(o: &std::process::Output) -> String {
 fn second_run_skips_and_touching_one_input_rebakes_only_that_asset() {
     let dir = scratch("incremental");
     two_assets(&dir);
-    let o = run_in(&dir, &["bake", ".", "--jobs", "2"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run_expect(&dir, &["bake", ".", "--jobs", "2"], 0);
     let s = status_lines(&o);
     assert!(s.contains("one: baked") && s.contains("two: baked"), "{s}");
     for f in ["one.glb", "report.json", "report.html", ".kiln-stamp.json"] {
@@ -79,8 +78,7 @@ fn second_run_skips_and_touching_one_input_rebakes_only_that_asset() {
 fn out_overrides_every_output_folder_and_summary_report_is_written() {
     let dir = scratch("outdir");
     two_assets(&dir);
-    let o = run_in(&dir, &["bake", "one", "two/two.bake.toml", "--out", "build", "--report", "summary.json"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", "one", "two/two.bake.toml", "--out", "build", "--report", "summary.json"], 0);
     assert!(dir.join("build/one/one.glb").is_file() && dir.join("build/two/two.glb").is_file());
     assert!(!dir.join("one/out").exists());
     let v: serde_json::Value =
@@ -98,12 +96,10 @@ fn check_fails_a_stale_bake_and_passes_a_fresh_one() {
     assert_eq!(o.status.code(), Some(2), "not baked yet is bad input: {}", text(&o));
     assert!(text(&o).contains("not baked"), "{}", text(&o));
     assert_eq!(run_in(&dir, &["bake", "one"]).status.code(), Some(0));
-    let o = run_in(&dir, &["check", "one"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["check", "one"], 0);
     std::fs::write(dir.join("one/low.obj"), std::fs::read(fixtures().join("crate/ground.obj")).unwrap())
         .unwrap();
-    let o = run_in(&dir, &["check", "one"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = run_expect(&dir, &["check", "one"], 1);
     let t = text(&o);
     assert!(t.contains("outputs.up_to_date") && t.contains("FAIL"), "{t}");
     let o = run_in(&dir, &["check", "one", "--json"]);

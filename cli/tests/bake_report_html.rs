@@ -29,8 +29,7 @@ fn report_html_loads_without_console_errors_and_every_picture_decodes() {
          [[textures]]\nfile = \"wood.png\"\nrole = \"albedo\"\nquality = \"fast\"\nformat = \"bc1\"\n\
          [[textures]]\nname = \"mask\"\nfile = \"wood.png\"\nrole = \"mask\"\nquality = \"fast\"\n",
     );
-    let o = run_in(&dir, &["bake", "."]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", "."], 0);
     let html_path = dir.join("out/box <&> 'q'/report.html");
     let html = std::fs::read_to_string(&html_path).unwrap();
     let img_tags = html.matches("<img ").count();

@@ -48,8 +48,7 @@ fn stamp(out: &Path) -> serde_json::Value {
 fn two_bakes_of_one_folder_at_once_end_as_one_bake() {
     let (dir, config) = asset("concurrent");
     let reference = dir.join("reference");
-    let o = run_in(&dir, &["bake", config.to_str().unwrap(), "--out", reference.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config.to_str().unwrap(), "--out", reference.to_str().unwrap()], 0);
     let shared = dir.join("shared");
     for round in 0..3 {
         let spawn = || {
@@ -79,8 +78,7 @@ fn two_bakes_of_one_folder_at_once_end_as_one_bake() {
         // The stamp describes the files now there: a further run skips, and the gates pass.
         let o = run_in(&dir, &["bake", config.to_str().unwrap(), "--out", shared.to_str().unwrap()]);
         assert!(String::from_utf8_lossy(&o.stdout).contains("unchanged, skipped"), "{}", text(&o));
-        let o = run_in(&dir, &["check", config.to_str().unwrap(), "--out", shared.to_str().unwrap()]);
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        run_expect(&dir, &["check", config.to_str().unwrap(), "--out", shared.to_str().unwrap()], 0);
     }
 }
 
@@ -88,8 +86,7 @@ fn two_bakes_of_one_folder_at_once_end_as_one_bake() {
 fn a_bake_whose_write_fails_leaves_the_previous_outputs_and_stamp() {
     let (dir, config) = asset("full-disk");
     let out = dir.join("out");
-    let o = run_in(&dir, &["bake", config.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", config.to_str().unwrap(), "--out", out.to_str().unwrap()], 0);
     let before = snapshot(&out);
     let largest = before.iter().map(|(_, b)| b.len()).max().unwrap() as u64;
     // A changed input, so the bake writes; a file-size limit below the largest output.
@@ -159,8 +156,7 @@ fn golden_gate_rows_name_the_output_folder_not_the_staging_one() {
         "schema = 1\n[inputs]\nlow = \"low.obj\"\n[atlas]\nuse_existing_uvs = true\n\
          [maps.ao]\nsamples = 8\nresolution = 128\n[output]\npng = true\n",
     );
-    let o = run_in(&dir, &["bake", first.to_str().unwrap(), "--out", golden.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", first.to_str().unwrap(), "--out", golden.to_str().unwrap()], 0);
     let gated = write(
         &dir,
         "a/a.bake.toml",
@@ -169,8 +165,7 @@ fn golden_gate_rows_name_the_output_folder_not_the_staging_one() {
          [gates.golden]\ndir = \"../golden/a\"\nmin_psnr = 30.0\n",
     );
     let out = dir.join("out");
-    let o = run_in(&dir, &["bake", gated.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["bake", gated.to_str().unwrap(), "--out", out.to_str().unwrap()], 0);
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("a/report.json")).unwrap()).unwrap();
     let rows: Vec<&serde_json::Value> = report["gates"]

@@ -7,7 +7,7 @@
 mod support;
 
 use std::path::Path;
-use support::{fixtures, run_in, scratch, subcommands, text, write};
+use support::{fixtures, run_expect, run_in, scratch, subcommands, text, write};
 
 /// One subcommand's arguments (without the output flags), run in the scratch folder.
 struct Case {
@@ -98,8 +98,7 @@ fn every_subcommand_takes_json_quiet_and_report() {
 fn baking_subcommands_take_max_memory() {
     let dir = scratch("common-max-memory");
     setup(&dir);
-    let o = run_in(&dir, &["atlas", "crate_low.obj", "-o", "low.glb", "--resolution", "64", "--quiet"]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    run_expect(&dir, &["atlas", "crate_low.obj", "-o", "low.glb", "--resolution", "64", "--quiet"], 0);
     for args in [
         &["ao", "low.glb", "-o", "ao.png", "--resolution", "32", "--samples", "4"][..],
         &["normal", "--low", "low.glb", "--high", "crate_high.glb", "-o", "n.png", "--resolution", "32"],

@@ -40,10 +40,16 @@ pub fn run_in(dir: &Path, args: &[&str]) -> Output {
     kiln().current_dir(dir).args(args).output().expect("kiln runs")
 }
 
+/// Runs kiln with `args` in `dir` and asserts its exit code (printing its output when it differs).
+pub fn run_expect(dir: &Path, args: &[&str], code: i32) -> Output {
+    let o = run_in(dir, args);
+    assert_eq!(o.status.code(), Some(code), "kiln {}: {}", args.join(" "), text(&o));
+    o
+}
+
 /// Runs kiln with `args` in `dir` and asserts that it refuses: exit 2, `message` in its output.
 pub fn assert_refused_in(dir: &Path, args: &[&str], message: &str) {
-    let o = run_in(dir, args);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run_expect(dir, args, 2);
     assert!(text(&o).contains(message), "{}", text(&o));
 }
 
