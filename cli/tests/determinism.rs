@@ -10,190 +10,69 @@ mod support;
 use std::path::Path;
 use support::*;
 
-/// A subcommand run: writes its inputs into `input_dir` and returns the arguments, in which
-/// `{in}` and `{out}` stand for the input and output folders.
+/// A subcommand run: `inputs` (fixtures) are copied into the input folder, `prepare` makes any
+/// further inputs there, and `args` (split at spaces) is the command line, in which `{in}` and
+/// `{out}` stand for the input and output folders.
 struct Case {
     name: &'static str,
-    setup: fn(&Path) -> Vec<String>,
+    inputs: &'static [&'static str],
+    prepare: fn(&Path),
+    args: &'static str,
 }
 
-fn copy_fixture(rel: &str, to: &Path) -> String {
-    let name = Path::new(rel).file_name().unwrap().to_str().unwrap().to_string();
-    std::fs::copy(fixtures().join(rel), to.join(&name)).unwrap();
-    name
+fn copy_fixture(rel: &str, to: &Path) {
+    let name = Path::new(rel).file_name().unwrap();
+    std::fs::copy(fixtures().join(rel), to.join(name)).unwrap();
 }
 
-fn s(v: &[&str]) -> Vec<String> {
-    v.iter().map(|x| x.to_string()).collect()
+/// Runs kiln with `args` in `dir`, which must succeed: it makes a case's inputs.
+fn make_input(dir: &Path, args: &[&str]) {
+    run_expect(dir, args, 0);
 }
 
 fn cases() -> Vec<Case> {
+    const HIGH: &[&str] = &["crate/crate_high.glb"];
+    const LOW: &[&str] = &["crate/crate_low.obj"];
+    const PAIR: &[&str] = &["crate/crate_low.obj", "crate/crate_high.glb"];
+    const ALBEDO: &[&str] = &["crate/wood_albedo.png"];
+    let nothing: fn(&Path) = |_| {};
+    let case = |name, inputs, prepare, args| Case { name, inputs, prepare, args };
     vec![
-        Case {
-            name: "info",
-            setup: |d| {
-                let m = copy_fixture("crate/crate_high.glb", d);
-                s(&["info", &format!("{{in}}/{m}"), "--json", "--report", "{out}/info.json"])
-            },
-        },
-        Case {
-            name: "mips-ktx2",
-            setup: |d| {
-                let i = copy_fixture("crate/wood_albedo.png", d);
-                s(&[
-                    "mips",
-                    &format!("{{in}}/{i}"),
-                    "-o",
-                    "{out}/wood.ktx2",
-                    "--filter",
-                    "kaiser",
-                    "--report",
-                    "{out}/r.json",
-                ])
-            },
-        },
-        Case {
-            name: "mips-folder",
-            setup: |d| {
-                let i = copy_fixture("crate/wood_albedo.png", d);
-                s(&[
-                    "mips",
-                    &format!("{{in}}/{i}"),
-                    "-o",
-                    "{out}/levels/",
-                    "--filter",
-                    "lanczos",
-                    "--wrap",
-                    "clamp",
-                ])
-            },
-        },
-        Case {
-            name: "atlas",
-            setup: |d| {
-                let m = copy_fixture("crate/crate_high.glb", d);
-                s(&[
-                    "atlas",
-                    &format!("{{in}}/{m}"),
-                    "-o",
-                    "{out}/a.glb",
-                    "--resolution",
-                    "256",
-                    "--preview",
-                    "{out}/p.png",
-                    "--report",
-                    "{out}/r.json",
-                ])
-            },
-        },
-        Case {
-            name: "ao",
-            setup: |d| {
-                let m = copy_fixture("crate/crate_low.obj", d);
-                s(&[
-                    "ao",
-                    &format!("{{in}}/{m}"),
-                    "-o",
-                    "{out}/ao.png",
-                    "--resolution",
-                    "64",
-                    "--samples",
-                    "16",
-                    "--report",
-                    "{out}/r.json",
-                ])
-            },
-        },
-        Case {
-            name: "normal",
-            setup: |d| {
-                let low = copy_fixture("crate/crate_low.obj", d);
-                let high = copy_fixture("crate/crate_high.glb", d);
-                s(&[
-                    "normal",
-                    "--low",
-                    &format!("{{in}}/{low}"),
-                    "--high",
-                    &format!("{{in}}/{high}"),
-                    "-o",
-                    "{out}/n.png",
-                    "--resolution",
-                    "128",
-                    "--samples-per-texel",
-                    "4",
-                    "--height",
-                    "{out}/h.exr",
-                    "--miss-mask",
-                    "{out}/miss.png",
-                    "--report",
-                    "{out}/r.json",
-                ])
-            },
-        },
-        Case {
-            name: "compress",
-            setup: |d| {
-                let i = copy_fixture("crate/wood_albedo.png", d);
-                s(&[
-                    "compress",
-                    &format!("{{in}}/{i}"),
-                    "-o",
-                    "{out}/w.ktx2",
-                    "--format",
-                    "bc7",
-                    "--quality",
-                    "fast",
-                    "--mips",
-                ])
-            },
-        },
-        Case {
-            name: "decode",
-            setup: |d| {
-                let i = copy_fixture("crate/wood_albedo.png", d);
-                let dds = d.join("w.dds");
-                let out = kiln()
-                    .args([
-                        "compress",
-                        d.join(i).to_str().unwrap(),
-                        "-o",
-                        dds.to_str().unwrap(),
-                        "--format",
-                        "bc1",
-                    ])
-                    .output()
-                    .unwrap();
-                assert!(out.status.success(), "{}", text(&out));
-                s(&["decode", "{in}/w.dds", "-o", "{out}/w.png"])
-            },
-        },
-        Case {
-            name: "bake",
-            setup: |d| {
+        case("info", HIGH, nothing, "info {in}/crate_high.glb --json --report {out}/info.json"),
+        case("mips-ktx2", ALBEDO, nothing, "mips {in}/wood_albedo.png -o {out}/wood.ktx2 --filter kaiser --report {out}/r.json"),
+        case("mips-folder", ALBEDO, nothing, "mips {in}/wood_albedo.png -o {out}/levels/ --filter lanczos --wrap clamp"),
+        case(
+            "atlas",
+            HIGH,
+            nothing,
+            "atlas {in}/crate_high.glb -o {out}/a.glb --resolution 256 --preview {out}/p.png --report {out}/r.json",
+        ),
+        case("ao", LOW, nothing, "ao {in}/crate_low.obj -o {out}/ao.png --resolution 64 --samples 16 --report {out}/r.json"),
+        case(
+            "normal",
+            PAIR,
+            nothing,
+            "normal --low {in}/crate_low.obj --high {in}/crate_high.glb -o {out}/n.png --resolution 128 \
+             --samples-per-texel 4 --height {out}/h.exr --miss-mask {out}/miss.png --report {out}/r.json",
+        ),
+        case("compress", ALBEDO, nothing, "compress {in}/wood_albedo.png -o {out}/w.ktx2 --format bc7 --quality fast --mips"),
+        case(
+            "decode",
+            ALBEDO,
+            |d| make_input(d, &["compress", "wood_albedo.png", "-o", "w.dds", "--format", "bc1"]),
+            "decode {in}/w.dds -o {out}/w.png",
+        ),
+        case("bake", &[], write_crate_config, "bake {in}/crate.bake.toml --force --out {out}"),
+        case("config", &[], write_crate_config, "config {in}/crate.bake.toml"),
+        case(
+            "check",
+            &[],
+            |d| {
                 write_crate_config(d);
-                s(&["bake", "{in}/crate.bake.toml", "--force", "--out", "{out}"])
+                make_input(d, &["bake", "crate.bake.toml", "--quiet", "--out", "baked"]);
             },
-        },
-        Case {
-            name: "config",
-            setup: |d| {
-                write_crate_config(d);
-                s(&["config", "{in}/crate.bake.toml"])
-            },
-        },
-        Case {
-            name: "check",
-            setup: |d| {
-                write_crate_config(d);
-                let out = kiln()
-                    .args(["bake", d.join("crate.bake.toml").to_str().unwrap(), "--quiet", "--out"])
-                    .arg(d.join("baked"))
-                    .output()
-                    .unwrap();
-                assert!(out.status.success(), "{}", text(&out));
-                s(&["check", "{in}/crate.bake.toml", "--out", "{in}/baked", "--json"])
-            },
-        },
+            "check {in}/crate.bake.toml --out {in}/baked --json",
+        ),
     ]
 }
 
@@ -295,8 +174,13 @@ fn every_subcommand_is_byte_identical_across_thread_counts_and_runs() {
         let input = dir.join("in");
         let output = dir.join("out");
         std::fs::create_dir_all(&input).unwrap();
-        let args: Vec<String> = (case.setup)(&input)
-            .into_iter()
+        for rel in case.inputs {
+            copy_fixture(rel, &input);
+        }
+        (case.prepare)(&input);
+        let args: Vec<String> = case
+            .args
+            .split_whitespace()
             .map(|a| a.replace("{in}", input.to_str().unwrap()).replace("{out}", output.to_str().unwrap()))
             .collect();
         let mut runs = Vec::new();
