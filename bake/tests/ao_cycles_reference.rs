@@ -43,24 +43,24 @@ fn compare(case: &str, mesh: &str, distance: f32) -> (f64, f64, usize) {
     (rmse, sd / n as f64, unbaked)
 }
 
-#[test]
-fn spot_matches_cycles_within_rmse_0_02() {
+/// kiln's AO of `case` is within RMSE 0.02 and mean difference 0.005 of Cycles' bake, and
+/// bakes all but a few of Cycles' mask texels.
+fn assert_matches_cycles(case: &str, low: &str, distance: f32) {
     if reference_dir().is_none() {
         return;
     }
-    let (rmse, bias, unbaked) = compare("spot", "ao/spot.glb", 0.6);
+    let (rmse, bias, unbaked) = compare(case, low, distance);
     assert!(rmse <= 0.02, "RMSE {rmse}");
     assert!(bias.abs() <= 0.005, "mean difference {bias}");
     assert!(unbaked < 50, "{unbaked} mask texels not baked");
 }
 
 #[test]
+fn spot_matches_cycles_within_rmse_0_02() {
+    assert_matches_cycles("spot", "ao/spot.glb", 0.6);
+}
+
+#[test]
 fn monkey_matches_cycles_within_rmse_0_02() {
-    if reference_dir().is_none() {
-        return;
-    }
-    let (rmse, bias, unbaked) = compare("monkey", "pairs/monkey_low.glb", 1.0);
-    assert!(rmse <= 0.02, "RMSE {rmse}");
-    assert!(bias.abs() <= 0.005, "mean difference {bias}");
-    assert!(unbaked < 50, "{unbaked} mask texels not baked");
+    assert_matches_cycles("monkey", "pairs/monkey_low.glb", 1.0);
 }

@@ -88,9 +88,15 @@ fn decode_plain(c: Vec3) -> Vec3 {
     (c * 2.0 - Vec3::ONE).normalize()
 }
 
+/// The high mesh of the plane cases: an `n × n` height field z = `z(x, y)` over [−1.2, 1.2]²,
+/// a little larger than the low plane so that every ray finds it.
+fn high_field(n: u32, z: impl Fn(f32, f32) -> f32) -> Mesh {
+    grid(n, (-1.2, 1.2), (-1.2, 1.2), z, [0.0, 0.0, 1.0, 1.0])
+}
+
 #[test]
 fn tilted_plane_gives_the_exact_tangent_space_normal() {
-    let high = grid(4, (-1.2, 1.2), (-1.2, 1.2), |x, y| 0.05 + 0.1 * x - 0.05 * y, [0.0, 0.0, 1.0, 1.0]);
+    let high = high_field(4, |x, y| 0.05 + 0.1 * x - 0.05 * y);
     let b = bake_normal_map(&low_plane(), &high, None, &opts(32)).unwrap();
     assert_finite(&b);
     assert_eq!(b.stats.texels_missed, 0);
@@ -160,13 +166,7 @@ fn mirrored_uvs_decode_to_the_high_normal_on_both_halves() {
     // Let the baker generate tangents; the mirrored half must get w = -1.
     low.tangents = None;
     // Mirror-symmetric about x = 0, as the content of mirrored UVs is.
-    let high = grid(
-        64,
-        (-1.2, 1.2),
-        (-1.2, 1.2),
-        |x, y| 0.03 * (5.0 * x).cos() * (3.0 * y).cos(),
-        [0.0, 0.0, 1.0, 1.0],
-    );
+    let high = high_field(64, |x, y| 0.03 * (5.0 * x).cos() * (3.0 * y).cos());
     let b = bake_normal_map(&low, &high, None, &opts(64)).unwrap();
     assert_finite(&b);
     let mut low_t = low.clone();
@@ -200,7 +200,7 @@ fn mirrored_uvs_decode_to_the_high_normal_on_both_halves() {
 
 #[test]
 fn degenerate_frames_and_zero_uv_triangles_never_make_nan() {
-    let high = grid(8, (-1.2, 1.2), (-1.2, 1.2), |x, _| 0.05 + 0.1 * x, [0.0, 0.0, 1.0, 1.0]);
+    let high = high_field(8, |x, _| 0.05 + 0.1 * x);
     // Tangents parallel to the normal: every frame degenerate.
     let mut low = low_plane();
     low.tangents = Some(vec![Vec4::new(0.0, 0.0, 1.0, 1.0); low.positions.len()]);
@@ -288,13 +288,7 @@ fn hard_edged_cube_bakes_without_nan_and_reports_corner_misses() {
 
 #[test]
 fn output_is_identical_on_one_and_two_threads() {
-    let high = grid(
-        48,
-        (-1.2, 1.2),
-        (-1.2, 1.2),
-        |x, y| 0.03 * (5.0 * x).sin() * (3.0 * y).cos(),
-        [0.0, 0.0, 1.0, 1.0],
-    );
+    let high = high_field(48, |x, y| 0.03 * (5.0 * x).sin() * (3.0 * y).cos());
     let mut o = opts(96);
     o.samples_per_texel = 4;
     o.height_map = true;
@@ -311,7 +305,7 @@ fn output_is_identical_on_one_and_two_threads() {
 
 #[test]
 fn y_down_object_space_height_and_cage() {
-    let high = grid(4, (-1.2, 1.2), (-1.2, 1.2), |x, y| 0.05 + 0.1 * x + 0.1 * y, [0.0, 0.0, 1.0, 1.0]);
+    let high = high_field(4, |x, y| 0.05 + 0.1 * x + 0.1 * y);
     let up = bake_normal_map(&low_plane(), &high, None, &opts(16)).unwrap();
     let mut o = opts(16);
     o.y_down = true;

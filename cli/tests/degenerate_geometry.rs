@@ -24,30 +24,15 @@ fn obj(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> String {
     s
 }
 
-const CUBE_V: [[f32; 3]; 8] = [
-    [0., 0., 0.],
-    [1., 0., 0.],
-    [1., 1., 0.],
-    [0., 1., 0.],
-    [0., 0., 1.],
-    [1., 0., 1.],
-    [1., 1., 1.],
-    [0., 1., 1.],
-];
-/// Outward-facing (counter-clockwise) cube triangles, 1-based.
+/// The unit cube's corners (x, y in the order 00, 10, 11, 01; z = 0 then 1).
+#[rustfmt::skip]
+const CUBE_V: [[f32; 3]; 8] =
+    [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.], [0., 0., 1.], [1., 0., 1.], [1., 1., 1.], [0., 1., 1.]];
+/// Outward-facing (counter-clockwise) cube triangles, 1-based: bottom, top, then the four sides.
+#[rustfmt::skip]
 const CUBE_F: [[u32; 3]; 12] = [
-    [1, 3, 2],
-    [1, 4, 3],
-    [5, 6, 7],
-    [5, 7, 8],
-    [1, 2, 6],
-    [1, 6, 5],
-    [2, 3, 7],
-    [2, 7, 6],
-    [3, 4, 8],
-    [3, 8, 7],
-    [4, 1, 5],
-    [4, 5, 8],
+    [1, 3, 2], [1, 4, 3], [5, 6, 7], [5, 7, 8],
+    [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 4, 8], [3, 8, 7], [4, 1, 5], [4, 5, 8],
 ];
 
 /// The four meshes, with the report key that must count what was repaired in each.

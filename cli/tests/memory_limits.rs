@@ -16,9 +16,14 @@ use support::*;
 /// The estimate may exceed the measured peak by at most this factor.
 const K: f64 = 3.0;
 
-fn quad_and_grid(dir: &Path) -> (PathBuf, PathBuf) {
+/// A scratch folder `name` with a unit quad (`low.obj`, UVs 0..1), a 150² wavy grid over it
+/// (`high.obj`) and an empty `out/`: (folder, low, high, out).
+fn quad_and_grid(name: &str) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
     let low = write(
-        dir,
+        &dir,
         "low.obj",
         "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
     );
@@ -36,7 +41,8 @@ fn quad_and_grid(dir: &Path) -> (PathBuf, PathBuf) {
             s += &format!("f {q} {} {}\nf {q} {} {}\n", q + 1, q + n + 2, q + n + 2, q + n + 1);
         }
     }
-    (low, write(dir, "high.obj", &s))
+    let high = write(&dir, "high.obj", &s);
+    (dir, low, high, out_dir)
 }
 
 fn normal_args(low: &Path, high: &Path, out: &Path, resolution: &str) -> Vec<String> {
@@ -118,10 +124,7 @@ fn assert_refused(out: &Output, file: &Path, limit_mib: u64, out_dir: &Path) -> 
 
 #[test]
 fn bakes_over_max_memory_are_refused_up_front_with_exit_2_and_nothing_written() {
-    let dir = scratch("max-memory-refused");
-    let (low, high) = quad_and_grid(&dir);
-    let out_dir = dir.join("out");
-    std::fs::create_dir_all(&out_dir).unwrap();
+    let (dir, low, high, out_dir) = quad_and_grid("max-memory-refused");
     // 8192² normal map: ~4.6 GiB of buffers, far over 64 MiB; refused in well under a second.
     let start = std::time::Instant::now();
     let o = run(&normal_args(&low, &high, &out_dir, "8192"), &["--max-memory", "64M"]);
@@ -150,10 +153,7 @@ fn estimate_mib(args: &[String], file: &Path, out_dir: &Path) -> u64 {
 
 #[test]
 fn the_memory_estimate_bounds_the_measured_peak_rss() {
-    let dir = scratch("max-memory-rss");
-    let (low, high) = quad_and_grid(&dir);
-    let out_dir = dir.join("out");
-    std::fs::create_dir_all(&out_dir).unwrap();
+    let (dir, low, high, out_dir) = quad_and_grid("max-memory-rss");
     let cases = [
         ("normal 512²", normal_args(&low, &high, &out_dir, "512")),
         ("ao 512²", ao_args(&low, &out_dir, "512")),
