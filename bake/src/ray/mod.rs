@@ -252,14 +252,14 @@ impl Scene {
         max_distance: f32,
         mut accept: impl FnMut(u32) -> bool,
     ) -> Option<Hit> {
-        let bvh = self.bvh.as_ref()?;
-        let ray = RayPre::new(origin, dir)?;
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = self.wide {
+            let bvh = self.bvh.as_ref()?;
+            let ray = RayPre::new(origin, dir)?;
             return hit_record(kernel::avx2::closest(v3, bvh, ray, max_distance, &mut accept));
         }
-        let best = kernel::closest_inline(bvh, ray, max_distance, &mut accept, None);
-        hit_record(best)
+        // No wide kernel: the portable one, which is what the inline form runs then.
+        self.closest_hit_inline(origin, dir, max_distance, accept)
     }
 
     /// [`Scene::closest_hit_where`] written to be inlined into its caller whole (the kernel
