@@ -18,7 +18,7 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
 }
 
 use super::palette::{bc1_palette_f32, pack565, rgb565_to_f32};
-use super::Quality;
+use super::{BlockSlots, LevelRow, Quality};
 use std::sync::OnceLock;
 
 /// How a colour block may be coded.
@@ -59,7 +59,8 @@ pub fn encode_row(
         }
         return;
     }
-    rows::encode_row(rgba, width, height, by, mode, quality, out, 8, 0);
+    let row = LevelRow::new(rgba, width, height, by);
+    rows::encode_row(row, mode, quality, BlockSlots::new(out, 8, 0, row.blocks()));
 }
 
 /// Per 8-bit value, the best 5- or 6-bit endpoint pair for one channel of a constant block:

@@ -19,7 +19,7 @@ pub fn decode_block(b: &[u8]) -> [[u8; 4]; 16] {
 
 use super::bc1::{encode_color, ColorMode};
 use super::bc4::encode_alpha;
-use super::Quality;
+use super::{BlockSlots, LevelRow, Quality};
 
 /// Encodes one BC3 block from 16 RGBA8 texels: alpha as a BC4 block, colour as a 4-colour
 /// BC1 block (`c0 > c1` whenever the endpoints differ, so 8-bit decoders that wrongly apply
@@ -44,9 +44,10 @@ pub fn encode_row(rgba: &[u8], width: usize, height: usize, by: usize, quality: 
         }
         return;
     };
-    super::bc4::rows::encode_row(rgba, width, height, by, 3, fit, out, 16, 0);
+    let row = LevelRow::new(rgba, width, height, by);
+    super::bc4::rows::encode_row(row, 3, fit, BlockSlots::new(&mut *out, 16, 0, row.blocks()));
     let mode = ColorMode { four_only: true, alpha_cutoff: None };
-    super::bc1::rows::encode_row(rgba, width, height, by, mode, quality, out, 16, 8);
+    super::bc1::rows::encode_row(row, mode, quality, BlockSlots::new(out, 16, 8, row.blocks()));
 }
 
 #[cfg(test)]

@@ -118,6 +118,53 @@ impl Default for EncodeOptions {
     }
 }
 
+/// Block row `by` of an RGBA8 level of `w × h` texels (rows top first), as the row encoders
+/// read it: texels past the right and bottom edges replicate the last column and row.
+#[derive(Debug, Clone, Copy)]
+pub struct LevelRow<'a> {
+    /// The level's texels, 4 bytes each.
+    pub rgba: &'a [u8],
+    /// Width in texels.
+    pub w: usize,
+    /// Height in texels.
+    pub h: usize,
+    /// The block row (texel rows `4·by ..= 4·by + 3`).
+    pub by: usize,
+}
+
+impl<'a> LevelRow<'a> {
+    /// Block row `by` of `rgba`; panics unless `rgba` holds `w × h` texels and the row is inside.
+    pub fn new(rgba: &'a [u8], w: usize, h: usize, by: usize) -> Self {
+        assert!(rgba.len() == w * h * 4 && by * 4 < h, "block row {by} of a {w}x{h} RGBA8 level");
+        LevelRow { rgba, w, h, by }
+    }
+
+    /// Blocks in the row.
+    pub fn blocks(&self) -> usize {
+        self.w.div_ceil(4)
+    }
+}
+
+/// Where a row encoder writes: block `bx`'s 8 bytes at `out[bx * stride + offset..][..8]`
+/// (BC1 and BC4: stride 8, offset 0; BC3 and BC5 interleave two halves at stride 16).
+#[derive(Debug)]
+pub struct BlockSlots<'a> {
+    /// The row's output bytes.
+    pub out: &'a mut [u8],
+    /// Bytes from one block to the next.
+    pub stride: usize,
+    /// Where in its `stride` bytes a block's 8 bytes start.
+    pub offset: usize,
+}
+
+impl<'a> BlockSlots<'a> {
+    /// Slots for `blocks` blocks; panics unless `out` holds them and 8 bytes fit at `offset`.
+    pub fn new(out: &'a mut [u8], stride: usize, offset: usize, blocks: usize) -> Self {
+        assert!(offset + 8 <= stride && out.len() >= blocks * stride, "{blocks} blocks of {stride} bytes");
+        BlockSlots { out, stride, offset }
+    }
+}
+
 /// The 16 texels of block (bx, by) of an RGBA8 level, edges replicated past the border.
 #[inline]
 fn gather(rgba: &[u8], width: usize, height: usize, bx: usize, by: usize) -> [[u8; 4]; 16] {
@@ -158,7 +205,8 @@ pub fn encode(
         if let Some(fit) = bc4::row_fit(format, q) {
             // BC4/BC5 fast and normal: a block row per call, read straight from the level.
             for c in 0..unit / 8 {
-                bc4::rows::encode_row(rgba, w, h, by, c, fit, row, unit, 8 * c);
+                let slots = BlockSlots::new(&mut *row, unit, 8 * c, bw);
+                bc4::rows::encode_row(LevelRow::new(rgba, w, h, by), c, fit, slots);
             }
             return;
         }

@@ -38,7 +38,7 @@
 //! AVX2; `fast` ~20 / ~26.
 
 use super::{encode_color, ColorMode};
-use crate::bc::Quality;
+use crate::bc::{BlockSlots, LevelRow, Quality};
 use crate::simd::{self, Avx512, X86_64V3};
 
 /// Blocks per kernel call.
@@ -155,11 +155,7 @@ macro_rules! f8_binop {
             type Output = F8;
             #[inline(always)]
             fn $f(self, o: F8) -> F8 {
-                let mut r = [0f32; LANES];
-                for l in 0..LANES {
-                    r[l] = self.0[l] $op o.0[l];
-                }
-                F8(r)
+                self.zip(o, |a, b| a $op b)
             }
         }
     };
@@ -175,6 +171,15 @@ impl F8 {
         let mut r = [0f32; LANES];
         for l in 0..LANES {
             r[l] = f(self.0[l]);
+        }
+        F8(r)
+    }
+
+    #[inline(always)]
+    fn zip(self, o: F8, f: impl Fn(f32, f32) -> f32) -> F8 {
+        let mut r = [0f32; LANES];
+        for l in 0..LANES {
+            r[l] = f(self.0[l], o.0[l]);
         }
         F8(r)
     }
@@ -214,19 +219,11 @@ impl Lane for F8 {
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        let mut r = [0f32; LANES];
-        for l in 0..LANES {
-            r[l] = Lane::min(self.0[l], o.0[l]);
-        }
-        F8(r)
+        self.zip(o, Lane::min)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        let mut r = [0f32; LANES];
-        for l in 0..LANES {
-            r[l] = Lane::max(self.0[l], o.0[l]);
-        }
-        F8(r)
+        self.zip(o, Lane::max)
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -811,37 +808,15 @@ fn gather_full(
 /// [`encode_color`]; `quality` must be `Fast` or `Normal` (the lane kernel's). Blocks that
 /// are constant, or have texels under a BC1 alpha cutoff, are coded by [`encode_color`].
 /// The widest kernel build this CPU has runs ([`crate::simd::level`]; the same bytes).
-#[allow(clippy::too_many_arguments)]
-pub fn encode_row(
-    rgba: &[u8],
-    width: usize,
-    height: usize,
-    by: usize,
-    mode: ColorMode,
-    quality: Quality,
-    out: &mut [u8],
-    stride: usize,
-    offset: usize,
-) {
-    let v3 = simd::x86_64_v3();
-    encode_row_on(rgba, width, height, by, mode, quality, v3, out, stride, offset);
+pub fn encode_row(row: LevelRow, mode: ColorMode, quality: Quality, slots: BlockSlots) {
+    encode_row_on(row, mode, quality, simd::x86_64_v3(), slots);
 }
 
 /// [`encode_row`] on the x86-64-v3 kernel (and the AVX-512 one where the CPU has it) when `v3`
 /// is given, else on the portable one.
-#[allow(clippy::too_many_arguments)]
-fn encode_row_on(
-    rgba: &[u8],
-    width: usize,
-    height: usize,
-    by: usize,
-    mode: ColorMode,
-    quality: Quality,
-    v3: Option<X86_64V3>,
-    out: &mut [u8],
-    stride: usize,
-    offset: usize,
-) {
+fn encode_row_on(row: LevelRow, mode: ColorMode, quality: Quality, v3: Option<X86_64V3>, slots: BlockSlots) {
+    let LevelRow { rgba, w: width, h: height, by } = row;
+    let BlockSlots { out, stride, offset } = slots;
     let bw = width.div_ceil(4);
     let cut = if mode.four_only { None } else { mode.alpha_cutoff.map(u32::from) };
     let full_rows = by * 4 + 4 <= height;
@@ -1137,7 +1112,8 @@ mod tests {
                 for v3 in [None, simd::x86_64_v3()] {
                     for by in 0..h.div_ceil(4) {
                         let mut out = vec![0u8; bw * 16];
-                        encode_row_on(&rgba, w, h, by, mode, q, v3, &mut out, 16, 8);
+                        let slots = BlockSlots::new(&mut out, 16, 8, bw);
+                        encode_row_on(LevelRow::new(&rgba, w, h, by), mode, q, v3, slots);
                         for bx in 0..bw {
                             let px = crate::bc::gather(&rgba, w, h, bx, by);
                             let opaque = mode.alpha_cutoff.is_none()

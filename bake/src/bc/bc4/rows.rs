@@ -38,6 +38,8 @@
 //! go through a small buffer that replicates the last column as `gather` does; rows past the
 //! bottom repeat the last row. Other CPUs run [`encode_row_portable`] (the same bytes).
 
+use crate::bc::{BlockSlots, LevelRow};
+
 /// Endpoint choice of the row encoder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fit {
@@ -148,42 +150,20 @@ pub fn encode_values(v: &[u8; 16], fit: Fit) -> [u8; 8] {
 /// (`w × h`, rows top first): block `bx`'s 8 bytes go to `out[bx * stride + offset..][..8]`
 /// (BC4: stride 8, offset 0; BC5: stride 16, offset 0 for R and 8 for G). Texels past the
 /// right and bottom edges replicate the last column and row.
-#[allow(clippy::too_many_arguments)]
-pub fn encode_row(
-    rgba: &[u8],
-    w: usize,
-    h: usize,
-    by: usize,
-    channel: usize,
-    fit: Fit,
-    out: &mut [u8],
-    stride: usize,
-    offset: usize,
-) {
-    let bw = w.div_ceil(4);
-    assert!(rgba.len() == w * h * 4 && channel < 4 && by * 4 < h && out.len() >= bw * stride);
-    assert!(offset + 8 <= stride);
+pub fn encode_row(row: LevelRow, channel: usize, fit: Fit, slots: BlockSlots) {
+    assert!(channel < 4);
     #[cfg(target_arch = "x86_64")]
     if let Some(v3) = crate::simd::x86_64_v3() {
-        avx2::encode_row(v3, rgba, w, h, by, channel, fit, out, stride, offset);
+        avx2::encode_row(v3, row, channel, fit, slots);
         return;
     }
-    encode_row_portable(rgba, w, h, by, channel, fit, out, stride, offset);
+    encode_row_portable(row, channel, fit, slots);
 }
 
 /// [`encode_row`] without SIMD (any CPU; the reference of the kernel's tests).
-#[allow(clippy::too_many_arguments)]
-pub fn encode_row_portable(
-    rgba: &[u8],
-    w: usize,
-    h: usize,
-    by: usize,
-    channel: usize,
-    fit: Fit,
-    out: &mut [u8],
-    stride: usize,
-    offset: usize,
-) {
+pub fn encode_row_portable(row: LevelRow, channel: usize, fit: Fit, slots: BlockSlots) {
+    let LevelRow { rgba, w, h, by } = row;
+    let BlockSlots { out, stride, offset } = slots;
     for bx in 0..w.div_ceil(4) {
         let v: [u8; 16] = std::array::from_fn(|t| {
             let x = (bx * 4 + t % 4).min(w - 1);
@@ -280,17 +260,24 @@ mod tests {
         }
     }
 
-    #[test]
-    fn refit_is_rarely_worse_and_better_on_the_whole() {
-        let (mut e_minmax, mut e_refit, mut worse) = (0.0, 0.0, 0);
-        let blocks = test_blocks();
-        for v in &blocks {
+    /// The total exact error of [`Fit::MinMax`] and of `fit` over `blocks`, and on how many
+    /// blocks `fit` is worse.
+    fn compare_with_min_max(blocks: &[[u8; 16]], fit: Fit) -> (f64, f64, usize) {
+        let (mut e_minmax, mut e_fit, mut worse) = (0.0, 0.0, 0);
+        for v in blocks {
             let a = exact_error(v, &encode_values(v, Fit::MinMax));
-            let b = exact_error(v, &encode_values(v, Fit::Refit));
+            let b = exact_error(v, &encode_values(v, fit));
             e_minmax += a;
-            e_refit += b;
+            e_fit += b;
             worse += (b > a) as usize;
         }
+        (e_minmax, e_fit, worse)
+    }
+
+    #[test]
+    fn refit_is_rarely_worse_and_better_on_the_whole() {
+        let blocks = test_blocks();
+        let (e_minmax, e_refit, worse) = compare_with_min_max(&blocks, Fit::Refit);
         assert!(e_refit < 0.9 * e_minmax, "{e_refit} vs {e_minmax}");
         assert!(worse * 10 < blocks.len(), "refit worse on {worse} of {}", blocks.len());
     }
@@ -306,14 +293,7 @@ mod tests {
                 blocks.push(std::array::from_fn(|i| if i == t { top } else { 40 + (i % 4) as u8 * 8 }));
             }
         }
-        let (mut e_minmax, mut e_inset, mut worse) = (0.0, 0.0, 0);
-        for v in &blocks {
-            let a = exact_error(v, &encode_values(v, Fit::MinMax));
-            let b = exact_error(v, &encode_values(v, Fit::Inset));
-            e_minmax += a;
-            e_inset += b;
-            worse += (b > a) as usize;
-        }
+        let (e_minmax, e_inset, worse) = compare_with_min_max(&blocks, Fit::Inset);
         assert!(e_inset < e_minmax, "{e_inset} vs {e_minmax}");
         assert!(worse * 2 < blocks.len(), "inset worse on {worse} of {}", blocks.len());
         // The outlier blocks: the inset moves the lonely top value's end in and gains.
@@ -352,8 +332,9 @@ mod tests {
                     for by in 0..h.div_ceil(4) {
                         let mut a = vec![0u8; bw * 16];
                         let mut b = vec![0u8; bw * 16];
-                        encode_row(&rgba, w, h, by, channel, fit, &mut a, 16, 8);
-                        encode_row_portable(&rgba, w, h, by, channel, fit, &mut b, 16, 8);
+                        let row = LevelRow::new(&rgba, w, h, by);
+                        encode_row(row, channel, fit, BlockSlots::new(&mut a, 16, 8, bw));
+                        encode_row_portable(row, channel, fit, BlockSlots::new(&mut b, 16, 8, bw));
                         assert_eq!(a, b, "{w}x{h} row {by} channel {channel} {fit:?}");
                         for bx in 0..bw {
                             assert_eq!(a[bx * 16..bx * 16 + 8], [0; 8], "bytes outside the channel's");

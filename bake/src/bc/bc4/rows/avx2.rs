@@ -3,6 +3,7 @@
 //! the portable `super::encode_values`, compared by the tests beside it.
 
 use super::{Fit, INDEX_OF_POSITION};
+use crate::bc::{BlockSlots, LevelRow};
 use crate::simd::{with_x86_64_v3, X86_64V3};
 use std::arch::x86_64::*;
 
@@ -13,28 +14,17 @@ const REFIT: u8 = 1;
 const INSET: u8 = 2;
 
 /// `super::encode_row` on the x86-64-v3 kernel (same arguments and checks).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn encode_row(
-    _: X86_64V3,
-    rgba: &[u8],
-    w: usize,
-    h: usize,
-    by: usize,
-    channel: usize,
-    fit: Fit,
-    out: &mut [u8],
-    stride: usize,
-    offset: usize,
-) {
-    let bw = w.div_ceil(4);
-    assert!(rgba.len() == w * h * 4 && channel < 4 && by * 4 < h && out.len() >= bw * stride);
-    assert!(offset + 8 <= stride);
+pub(super) fn encode_row(_: X86_64V3, row: LevelRow, channel: usize, fit: Fit, slots: BlockSlots) {
+    // `LevelRow::new` and `BlockSlots::new` checked the sizes; with these they bound every read
+    // and write of the kernel.
+    assert!(row.rgba.len() == row.w * row.h * 4 && row.by * 4 < row.h && channel < 4);
+    assert!(slots.offset + 8 <= slots.stride && slots.out.len() >= row.blocks() * slots.stride);
     // SAFETY: the token proves the CPU has x86-64-v3; the asserts bound every read and write.
     unsafe {
         match fit {
-            Fit::MinMax => encode_row_v3::<MINMAX>(rgba, w, h, by, channel, out, stride, offset),
-            Fit::Refit => encode_row_v3::<REFIT>(rgba, w, h, by, channel, out, stride, offset),
-            Fit::Inset => encode_row_v3::<INSET>(rgba, w, h, by, channel, out, stride, offset),
+            Fit::MinMax => encode_row_v3::<MINMAX>(row, channel, slots),
+            Fit::Refit => encode_row_v3::<REFIT>(row, channel, slots),
+            Fit::Inset => encode_row_v3::<INSET>(row, channel, slots),
         }
     }
 }
@@ -372,17 +362,9 @@ unsafe fn edge_group(rows: &[*const u8; 4], w: usize, g: usize, masks: &[__m256i
 /// See `super::encode_row`: groups of 8 blocks (32 texel columns); the last group, when it
 /// reaches past the right edge, is read by [`edge_group`] and stores only the blocks inside.
 /// (One `encode_group` call site, so that it is inlined into the loop.)
-#[allow(clippy::too_many_arguments)]
-unsafe fn encode_row_v3<const MODE: u8>(
-    rgba: &[u8],
-    w: usize,
-    h: usize,
-    by: usize,
-    channel: usize,
-    out: &mut [u8],
-    stride: usize,
-    offset: usize,
-) {
+unsafe fn encode_row_v3<const MODE: u8>(row: LevelRow, channel: usize, slots: BlockSlots) {
+    let LevelRow { rgba, w, h, by } = row;
+    let BlockSlots { out, stride, offset } = slots;
     let bw = w.div_ceil(4);
     let masks = row_masks(channel);
     let mut rows = [rgba.as_ptr(); 4];
