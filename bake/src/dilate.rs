@@ -172,13 +172,8 @@ mod tests {
 
     #[test]
     fn width_division_is_exact() {
-        let mut s = 0x1234_5678u32;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 17;
-            s ^= s << 5;
-            s
-        };
+        let mut rng = crate::test_rng::XorShift32(0x1234_5678);
+        let mut next = || rng.next();
         let widths = [1, 2, 3, 7, 512, 1000, 4095, 65535, 65536, 99_991, u32::MAX - 1, u32::MAX];
         for &d in widths.iter().chain(&[next(), next() >> 8, next() >> 20]) {
             let div = DivWidth::new(d);
@@ -250,13 +245,8 @@ mod tests {
 
     #[test]
     fn frontier_propagation_equals_the_whole_image_definition() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut rng = crate::test_rng::XorShift64(0x2545_f491_4f6c_dd1d);
+        let mut next = || rng.next();
         for (w, h, density) in [(37, 23, 2u64), (64, 64, 20), (1, 50, 10), (50, 1, 10), (17, 9, 97)] {
             let covered: Vec<bool> = (0..w * h).map(|_| next() % 100 < density).collect();
             for radius in [0, 1, 2, 5, 16] {

@@ -23,6 +23,9 @@ pub mod tangent;
 pub mod texture;
 pub mod weld;
 
+#[cfg(test)]
+mod test_rng;
+
 pub use error::{Error, Result};
 pub use image::{ColorSpace, Image, Image8};
 pub use mesh::Mesh;

@@ -649,13 +649,8 @@ mod tests {
     /// on edges and vertices (a lattice of coarse corners makes those common).
     #[test]
     fn edge_equations_agree_with_the_fill_rule() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = |m: i64| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed % m as u64) as i64
-        };
+        let mut rng = crate::test_rng::XorShift64(0x2545_f491_4f6c_dd1d);
+        let mut next = |m: i64| (rng.next() % m as u64) as i64;
         let mut checked = 0;
         while checked < 2000 {
             // Corners on a coarse lattice so that sample points fall on edges and corners.

@@ -289,13 +289,8 @@ mod tests {
     /// `is_degenerate`.
     #[test]
     fn encode_is_the_matrix_inverse_bit_for_bit() {
-        let mut s = 0x9e37_79b9u32;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 17;
-            s ^= s << 5;
-            (s >> 8) as f32 / (1u32 << 23) as f32 - 1.0
-        };
+        let mut rng = crate::test_rng::XorShift32(0x9e37_79b9);
+        let mut next = || (rng.next() >> 8) as f32 / (1u32 << 23) as f32 - 1.0;
         let mut degenerate = 0;
         for i in 0..20_000 {
             let t = Vec4::new(next(), next(), next(), next());

@@ -58,10 +58,10 @@ mod tests {
     fn row_encoding_gives_the_bytes_of_block_encoding() {
         // 23 × 9 (partial blocks right and bottom), noisy colour, alpha ramps and flat areas.
         let (w, h) = (23usize, 9usize);
-        let mut s = 5u32;
+        let mut rng = crate::test_rng::Lcg32(5);
         let rgba: Vec<u8> = (0..w * h * 4)
             .map(|i| {
-                s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                let s = rng.next();
                 let t = i / 4;
                 match (i % 4, t % w < 6) {
                     (_, true) => 90,

@@ -330,13 +330,10 @@ mod tests {
     fn best_is_no_worse_than_normal_and_fast() {
         // Per block, `best` is at least as good as both; `normal`'s refit can lose to `fast`'s
         // min/max on a block, but not on the whole.
-        let mut seed = 12345u32;
+        let mut rng = crate::test_rng::Lcg32(12345);
         let (mut total_f, mut total_n) = (0.0, 0.0);
         for _ in 0..200 {
-            let v: [u8; 16] = std::array::from_fn(|_| {
-                seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
-                (seed >> 24) as u8
-            });
+            let v: [u8; 16] = std::array::from_fn(|_| (rng.next() >> 24) as u8);
             let f = exact_error(&v, &encode_channel(&v, Quality::Fast));
             let n = exact_error(&v, &encode_channel(&v, Quality::Normal));
             let b = exact_error(&v, &encode_channel(&v, Quality::Best));

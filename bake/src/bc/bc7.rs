@@ -1138,11 +1138,8 @@ mod tests {
 
     #[test]
     fn every_quality_decodes_close_and_best_is_best() {
-        let mut seed = 7u32;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
-            (seed >> 24) as u8
-        };
+        let mut rng = crate::test_rng::Lcg32(7);
+        let mut rnd = || (rng.next() >> 24) as u8;
         let mut totals = [0u64; 3];
         for k in 0..60 {
             // Smooth gradients with noise and, for half of the blocks, varying alpha.

@@ -274,11 +274,8 @@ mod tests {
     fn closest_matches_brute_force() {
         let mesh = grid(24, |x, y| 0.2 * (3.0 * x).sin() * (2.0 * y).cos());
         let tree = ClosestPointTree::new(&mesh);
-        let mut state = 12345u32;
-        let mut rnd = || {
-            state = state.wrapping_mul(1664525).wrapping_add(1013904223);
-            (state >> 8) as f32 / (1u32 << 24) as f32 * 3.0 - 1.5
-        };
+        let mut rng = crate::test_rng::Lcg32(12345);
+        let mut rnd = || (rng.next() >> 8) as f32 / (1u32 << 24) as f32 * 3.0 - 1.5;
         for _ in 0..300 {
             let p = Vec3::new(rnd(), rnd(), rnd() * 0.5);
             let got = tree.closest(p).unwrap();

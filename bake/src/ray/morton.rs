@@ -204,12 +204,10 @@ mod tests {
 
     #[test]
     fn radix_sort_is_a_stable_sort_by_code() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rng = crate::test_rng::XorShift64(0x9e37_79b9_7f4a_7c15);
         let mut keys: Vec<u64> = (0..5000u64)
             .map(|i| {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
+                let s = rng.next();
                 // Few distinct codes (so that stability is tested), spread over all 30 bits.
                 ((((s >> 20) % 3000) * 357_913) << 32) | i
             })

@@ -497,13 +497,8 @@ pub(super) mod tests {
 
     /// A deterministic soup of `n` small triangles clustered unevenly in a box.
     pub(in crate::ray) fn soup(n: usize) -> Vec<[Vec3A; 3]> {
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::test_rng::XorShift64(0x2545_f491_4f6c_dd1d);
+        let mut next = || (rng.next() >> 40) as f32 / (1u64 << 24) as f32;
         (0..n)
             .map(|_| {
                 let c = Vec3A::new(next().powi(3) * 10.0, next() * 2.0, next() * next());

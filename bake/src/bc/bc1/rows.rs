@@ -934,13 +934,8 @@ mod tests {
 
     /// Deterministic xorshift bytes.
     fn rng(seed: u64) -> impl FnMut() -> u8 {
-        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 24) as u8
-        }
+        let mut rng = crate::test_rng::XorShift64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+        move || (rng.next() >> 24) as u8
     }
 
     /// Random, two-colour, gradient, gray, near-constant and extreme blocks.
@@ -1149,13 +1144,8 @@ mod timing {
     #[test]
     #[ignore]
     fn time_kernel() {
-        let mut s = 1u64;
-        let mut r = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s as u32
-        };
+        let mut rng = crate::test_rng::XorShift64(1);
+        let mut r = move || rng.next() as u32;
         let mut groups: Vec<[[u32; LANES]; 16]> =
             (0..1024).map(|_| std::array::from_fn(|_| std::array::from_fn(|_| r() & 0x3F3F3F3F))).collect();
         if let Ok(path) = std::env::var("KILN_TIME_IMAGE") {

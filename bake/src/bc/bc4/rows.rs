@@ -181,15 +181,10 @@ mod avx2;
 mod tests {
     use super::*;
 
-    fn rng(seed: &mut u32) -> u32 {
-        *seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
-        *seed >> 8
-    }
-
     /// Random blocks and the edge cases: constant, two-value, 0/255 extremes, gradients,
     /// small ranges, a single outlier.
     fn test_blocks() -> Vec<[u8; 16]> {
-        let mut seed = 7u32;
+        let mut seed = crate::test_rng::Lcg32(7);
         let mut v: Vec<[u8; 16]> = Vec::new();
         for c in [0u8, 1, 128, 254, 255] {
             v.push([c; 16]);
@@ -207,12 +202,12 @@ mod tests {
         v.push(std::array::from_fn(|i| (i % 4 * 85) as u8));
         for range in [1u32, 2, 3, 6, 7, 8, 13, 14, 15, 29, 64, 100, 200, 255] {
             for _ in 0..64 {
-                let base = rng(&mut seed) % (256 - range);
-                v.push(std::array::from_fn(|_| (base + rng(&mut seed) % (range + 1)) as u8));
+                let base = (seed.next() >> 8) % (256 - range);
+                v.push(std::array::from_fn(|_| (base + (seed.next() >> 8) % (range + 1)) as u8));
             }
         }
         for _ in 0..4000 {
-            v.push(std::array::from_fn(|_| rng(&mut seed) as u8));
+            v.push(std::array::from_fn(|_| (seed.next() >> 8) as u8));
         }
         v
     }
@@ -322,10 +317,10 @@ mod tests {
 
     #[test]
     fn rows_equal_the_blocks_with_edges_replicated() {
-        let mut seed = 99u32;
+        let mut seed = crate::test_rng::Lcg32(99);
         for &(w, h) in &[(1usize, 1usize), (3, 5), (4, 4), (7, 3), (8, 8), (9, 6), (12, 4), (37, 29), (70, 9)]
         {
-            let rgba: Vec<u8> = (0..w * h * 4).map(|_| rng(&mut seed) as u8).collect();
+            let rgba: Vec<u8> = (0..w * h * 4).map(|_| (seed.next() >> 8) as u8).collect();
             let bw = w.div_ceil(4);
             for fit in [Fit::MinMax, Fit::Refit, Fit::Inset] {
                 for channel in 0..4 {

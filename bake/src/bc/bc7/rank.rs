@@ -427,11 +427,8 @@ mod tests {
     /// Blocks of every kind the ranking meets: noise, gradients, collinear edges, constant
     /// subsets, varying and constant alpha.
     fn blocks() -> Vec<[[f32; 4]; 16]> {
-        let mut seed = 11u32;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
-            (seed >> 24) as f32
-        };
+        let mut rng = crate::test_rng::Lcg32(11);
+        let mut rnd = || (rng.next() >> 24) as f32;
         let mut out = Vec::new();
         for k in 0..64 {
             let b: [[f32; 4]; 16] = std::array::from_fn(|t| match k % 4 {

@@ -55,13 +55,8 @@ mod tests {
             BINS as f32,
             1e30,
         ];
-        let mut s = 0x9e37_79b9u32;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 17;
-            s ^= s << 5;
-            (s >> 8) as f32 / (1 << 24) as f32 * 20.0 - 2.0
-        };
+        let mut rng = crate::test_rng::XorShift32(0x9e37_79b9);
+        let mut next = || (rng.next() >> 8) as f32 / (1 << 24) as f32 * 20.0 - 2.0;
         let mut values: Vec<f32> = special.to_vec();
         values.extend((0..200).map(|_| next()));
         for (i, &x) in values.iter().enumerate() {
