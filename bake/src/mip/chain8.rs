@@ -25,8 +25,7 @@
 //! one's floats).
 
 use super::{
-    coverage, level_count, level_size, resample, srgb, AlphaMode, MipLevelStats, MipOptions, TapRuns,
-    TRANSPARENT,
+    coverage, level_count, level_size, resample, srgb, AlphaMode, MipLevelStats, MipOptions, TRANSPARENT,
 };
 use crate::error::{Error, Result};
 use crate::image::{ColorSpace, Image8};
@@ -66,7 +65,6 @@ pub fn generate_mips8(
     let weighted = alpha && options.alpha == AlphaMode::Transparency;
     let texel = Texel { c, srgb, alpha, weighted };
     let count = level_count(w0, h0).min(options.levels.unwrap_or(u32::MAX));
-    let (wrap_u, wrap_v) = options.resolved_wrap();
     let threshold = options.alpha_coverage;
     let (codes, _) = srgb::code_tables();
     let target_coverage = threshold
@@ -74,23 +72,14 @@ pub fn generate_mips8(
 
     let mut levels = Vec::with_capacity(count as usize);
     let mut stats = Vec::with_capacity(count as usize);
-    stats.push(MipLevelStats {
-        level: 0,
-        width: w0,
-        height: h0,
-        alpha_coverage: target_coverage,
-        alpha_scale: threshold.map(|_| 1.0),
-        mean_normal_length: None,
-        mask_coverage: None,
-    });
+    stats.push(MipLevelStats::new(0, w0, h0, (target_coverage, threshold.map(|_| 1.0))));
     levels.push(image);
 
     let mut work: Vec<f32> = Vec::new();
     let (mut w, mut h) = (w0, h0);
     for level in 1..count {
         let (nw, nh) = level_size(w0, h0, level);
-        let horizontal = TapRuns::new(w, nw, options.filter, wrap_u);
-        let vertical = TapRuns::new(h, nh, options.filter, wrap_v);
+        let (horizontal, vertical) = options.taps((w, h), (nw, nh));
         let input = &levels[0].data;
         let row_bytes = w0 as usize * c;
         let decode =
@@ -116,15 +105,7 @@ pub fn generate_mips8(
             }
             None => (None, None),
         };
-        stats.push(MipLevelStats {
-            level,
-            width: nw,
-            height: nh,
-            alpha_coverage: cov,
-            alpha_scale: scale,
-            mean_normal_length: None,
-            mask_coverage: None,
-        });
+        stats.push(MipLevelStats::new(level, nw, nh, (cov, scale)));
         let color_space = levels[0].color_space;
         levels.push(Image8 { width: nw, height: nh, channels: c as u32, color_space, data: out });
         work = next;

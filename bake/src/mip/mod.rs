@@ -115,6 +115,12 @@ impl MipOptions {
         (self.wrap_u.unwrap_or(self.wrap), self.wrap_v.unwrap_or(self.wrap))
     }
 
+    /// The horizontal and vertical filter taps from a `w × h` level to the `nw × nh` one.
+    pub(crate) fn taps(&self, (w, h): (u32, u32), (nw, nh): (u32, u32)) -> (TapRuns, TapRuns) {
+        let (wrap_u, wrap_v) = self.resolved_wrap();
+        (TapRuns::new(w, nw, self.filter, wrap_u), TapRuns::new(h, nh, self.filter, wrap_v))
+    }
+
     /// Checks the options against an image with `channels` channels in `space`.
     pub fn validate(&self, channels: u32, space: ColorSpace) -> Result<()> {
         if let Some(t) = self.alpha_coverage {
@@ -195,6 +201,27 @@ pub struct MipLevelStats {
     /// Fraction of texels inside the coverage mask at this level.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mask_coverage: Option<f32>,
+}
+
+impl MipLevelStats {
+    /// Level `level` of `width × height` with its alpha coverage and scale (both `None` when
+    /// coverage is not kept); no normal length or mask.
+    fn new(
+        level: u32,
+        width: u32,
+        height: u32,
+        (alpha_coverage, alpha_scale): (Option<f32>, Option<f32>),
+    ) -> Self {
+        MipLevelStats {
+            level,
+            width,
+            height,
+            alpha_coverage,
+            alpha_scale,
+            mean_normal_length: None,
+            mask_coverage: None,
+        }
+    }
 }
 
 /// A mip chain: `levels[0]` is the full-size image.
@@ -312,7 +339,6 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<Coverage>
         }
     };
     let count = level_count(w0, h0).min(options.levels.unwrap_or(u32::MAX));
-    let (wrap_u, wrap_v) = options.resolved_wrap();
     let threshold = options.alpha_coverage;
 
     // Without a coverage mask, level 1 reads level 0's working rows as it needs them instead of
@@ -337,13 +363,9 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<Coverage>
         _ => (input.into_image(), None),
     };
     stats.push(MipLevelStats {
-        level: 0,
-        width: w0,
-        height: h0,
-        alpha_coverage: target_coverage,
-        alpha_scale: threshold.map(|_| 1.0),
         mean_normal_length: len0,
         mask_coverage: mask.as_ref().map(|m| fraction(m)),
+        ..MipLevelStats::new(0, w0, h0, (target_coverage, threshold.map(|_| 1.0)))
     });
     levels.push(level0);
 
@@ -353,8 +375,7 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<Coverage>
     let (mut w, mut h) = (w0, h0);
     for level in 1..count {
         let (nw, nh) = level_size(w0, h0, level);
-        let horizontal = TapRuns::new(w, nw, options.filter, wrap_u);
-        let vertical = TapRuns::new(h, nh, options.filter, wrap_v);
+        let (horizontal, vertical) = options.taps((w, h), (nw, nh));
         let input = &levels[0].data;
         let decode_level0 = |r: usize, row: &mut [f32]| {
             let n = w0 as usize * wc;
@@ -399,13 +420,9 @@ fn generate(input: Level0, options: &MipOptions, coverage_mask: Option<Coverage>
             None => (None, None),
         };
         stats.push(MipLevelStats {
-            level,
-            width: nw,
-            height: nh,
-            alpha_coverage: cov,
-            alpha_scale: scale,
             mean_normal_length: mean_len,
             mask_coverage: mask.as_ref().map(|m| fraction(m)),
+            ..MipLevelStats::new(level, nw, nh, (cov, scale))
         });
         levels.push(out);
         work = next;
