@@ -94,16 +94,10 @@ fn degenerate_duplicate_and_nonmanifold_faces_are_kept() {
 #[test]
 fn disconnected_pieces_and_bowtie_vertex() {
     // Two triangles touching at one vertex (a bowtie), plus a far-away quad.
+    #[rustfmt::skip]
     let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [0.0, -1.0, 0.0],
-        [10.0, 0.0, 0.0],
-        [11.0, 0.0, 0.0],
-        [11.0, 1.0, 0.0],
-        [10.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0],
+        [10.0, 0.0, 0.0], [11.0, 0.0, 0.0], [11.0, 1.0, 0.0], [10.0, 1.0, 0.0],
     ];
     let t = [[0, 1, 2], [0, 3, 4], [5, 6, 7], [5, 7, 8]];
     let atlas = run(&p, &t, &AtlasOptions::default());

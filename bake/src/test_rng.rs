@@ -3,35 +3,27 @@
 //! 32-bit linear congruential generator of Numerical Recipes (1664525, 1013904223). Each
 //! `next` returns the new state; tests take the bits they need from it.
 
-/// Xorshift on 32 bits; the state must not be 0.
-pub struct XorShift32(pub u32);
+macro_rules! xorshift {
+    ($name:ident, $bits:ty, $a:literal, $b:literal, $c:literal, $doc:literal) => {
+        #[doc = $doc]
+        pub struct $name(pub $bits);
 
-impl XorShift32 {
-    /// The next state.
-    pub fn next(&mut self) -> u32 {
-        let mut s = self.0;
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        self.0 = s;
-        s
-    }
+        impl $name {
+            /// The next state.
+            pub fn next(&mut self) -> $bits {
+                let mut s = self.0;
+                s ^= s << $a;
+                s ^= s >> $b;
+                s ^= s << $c;
+                self.0 = s;
+                s
+            }
+        }
+    };
 }
 
-/// Xorshift on 64 bits; the state must not be 0.
-pub struct XorShift64(pub u64);
-
-impl XorShift64 {
-    /// The next state.
-    pub fn next(&mut self) -> u64 {
-        let mut s = self.0;
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        self.0 = s;
-        s
-    }
-}
+xorshift!(XorShift32, u32, 13, 17, 5, "Xorshift on 32 bits; the state must not be 0.");
+xorshift!(XorShift64, u64, 13, 7, 17, "Xorshift on 64 bits; the state must not be 0.");
 
 /// The 32-bit LCG (any state); its high bits are the random ones.
 pub struct Lcg32(pub u32);

@@ -97,19 +97,8 @@ fn bad_inputs_exit_2_with_one_line_and_no_output() {
     }
     // A resolution over the memory budget is refused up front with the estimate.
     if let Some(spot) = spot() {
-        let out = kiln(
-            &[
-                "ao",
-                spot.to_str().unwrap(),
-                "-o",
-                out_png.to_str().unwrap(),
-                "--resolution",
-                "16384",
-                "--max-memory",
-                "64M",
-            ],
-            "2",
-        );
+        let (spot, png) = (spot.to_str().unwrap(), out_png.to_str().unwrap());
+        let out = kiln(&["ao", spot, "-o", png, "--resolution", "16384", "--max-memory", "64M"], "2");
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(err.contains("MiB") && err.contains("--max-memory"), "{err}");

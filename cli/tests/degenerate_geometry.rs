@@ -92,19 +92,10 @@ fn degenerate_meshes_go_through_info_and_atlas_with_repairs_reported() {
 
         let glb = dir.join(format!("{name}.glb"));
         let report = dir.join(format!("{name}.atlas.json"));
-        let out = run_in(
-            &dir,
-            &[
-                "atlas",
-                input.to_str().unwrap(),
-                "-o",
-                glb.to_str().unwrap(),
-                "--resolution",
-                "256",
-                "--report",
-                report.to_str().unwrap(),
-            ],
-        );
+        let (input, glb_arg, report_arg) =
+            (input.to_str().unwrap(), glb.to_str().unwrap(), report.to_str().unwrap());
+        let out =
+            run_in(&dir, &["atlas", input, "-o", glb_arg, "--resolution", "256", "--report", report_arg]);
         assert!(out.status.success(), "{name}: {}", text_of(&out));
         assert_uvs_sane(&glb, triangles);
         let r = json(&report);

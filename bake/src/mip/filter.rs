@@ -111,12 +111,6 @@ impl MipFilter {
     }
 }
 
-impl std::fmt::Display for MipFilter {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl std::str::FromStr for MipFilter {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -176,12 +170,6 @@ impl WrapMode {
     }
 }
 
-impl std::fmt::Display for WrapMode {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl std::str::FromStr for WrapMode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -193,6 +181,18 @@ impl std::str::FromStr for WrapMode {
         }
     }
 }
+
+/// Both enums print as their [`MipFilter::name`] / [`WrapMode::name`].
+macro_rules! display_by_name {
+    ($($t:ty),*) => {$(
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    )*};
+}
+display_by_name!(MipFilter, WrapMode);
 
 fn sinc(x: f64) -> f64 {
     if x.abs() < 1e-9 {
