@@ -363,11 +363,37 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
                 max_distance: ao.max_distance,
                 dilate: ao.dilate,
                 noise_threshold: ao.noise_threshold,
+                terminator_offset: ao.terminator_offset,
             };
             let occ: Vec<&Mesh> = occluders.iter().collect();
             let res = ao.resolution;
-            let baked = kiln_bake::ao::bake_ao_map(&low, &occ, res, res, &settings, &|_| {})
-                .map_err(|e| Error::Input(format!("{}: maps.ao: {e}", asset.file.display())))?;
+            let baked = match (ao.from, high.as_ref()) {
+                (kiln_bake::ao::AoSource::High, Some(high)) => {
+                    // The high points are the normal map's: its window, cage and hit rule.
+                    let projection = kiln_bake::normal::NormalBakeOptions {
+                        width: res,
+                        height: res,
+                        ..normal_options(c)
+                    };
+                    kiln_bake::ao::bake_ao_map_from_high(
+                        &low,
+                        high,
+                        cage.as_ref(),
+                        &occ,
+                        &projection,
+                        &settings,
+                        &|_| {},
+                    )
+                }
+                _ => kiln_bake::ao::bake_ao_map(&low, &occ, res, res, &settings, &|_| {}),
+            }
+            .map_err(|e| Error::Input(format!("{}: maps.ao: {e}", asset.file.display())))?;
+            if baked.missed > 0 {
+                r.warn(format!(
+                    "maps.ao: {} texels found no high-poly surface in the ray window and were filled by dilation",
+                    baked.missed
+                ));
+            }
             let mut report = r.map_report("ao", &baked.image, &baked.baked, baked.timings.bake_seconds())?;
             report.rays = Some(baked.rays);
             report.texture = Some(r.encode("ao", &baked.image, &ao.encode, Some(&baked.baked), false)?);

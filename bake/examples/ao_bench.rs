@@ -110,8 +110,13 @@ struct Run {
 }
 
 fn bake(mesh: &kiln_bake::Mesh, res: u32, samples: u32, threshold: f32, distance: f32) -> (AoMap, f64, f64) {
-    let settings =
-        AoSettings { samples, max_distance: Some(distance), dilate: 8, noise_threshold: threshold };
+    let settings = AoSettings {
+        samples,
+        max_distance: Some(distance),
+        dilate: 8,
+        noise_threshold: threshold,
+        terminator_offset: kiln_bake::ao::DEFAULT_TERMINATOR_OFFSET,
+    };
     let (c0, t0) = (process_cpu_seconds(), Instant::now());
     let ao = bake_ao_map(mesh, &[], res, res, &settings, &|_| {}).expect("bake");
     (ao, t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0)

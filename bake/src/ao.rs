@@ -25,6 +25,17 @@
 //! Cycles. Directions below the geometric surface (possible because `N` is the smooth normal)
 //! are traced too and usually hit the mesh itself, as in Cycles.
 //!
+//! Shadow-terminator offset (`terminator_offset` = the cutoff `c`, Cycles' *Geometry Offset*,
+//! default 0.1; see [`crate::terminator`]): on a smooth-shaded triangle a ray leaving at a grazing
+//! angle (`N·ω` or `Ng·ω` below about `c`) starts from the surface point lifted toward the
+//! smooth surface the vertex normals describe (Hanika 2021), by a fraction that blends from 0 at
+//! `Ng·ω = c` to all of the lift at `Ng·ω = 0`; a lifted ray that leaves below the triangle's plane
+//! may hit its own triangle. On coarse meshes this keeps grazing rays from hitting the
+//! neighbouring facets (without it Cycles' AO is 0.016 darker on a ~1k-triangle scan). Flat
+//! triangles, meshes without normals and `terminator_offset = 0` trace from the surface point
+//! alone. Per-vertex AO lifts each vertex as a corner of its incident triangle whose geometric
+//! normal is nearest the vertex normal, and skips no triangle.
+//!
 //! Adaptive sampling (`noise_threshold > 0`): a texel's rays are traced in rounds that end at
 //! powers of two (16, 32, 64, … up to `samples`, the maximum; every power-of-two prefix of the
 //! sequence is a stratified (0, m, 2)-net). After each round the texel's error is estimated from
@@ -49,8 +60,10 @@
 use crate::dilate::dilate;
 use crate::image::{ColorSpace, Image};
 use crate::mesh::Mesh;
+use crate::normal::{high_hits, HighHit, NormalBakeOptions};
 use crate::raster::{Rasterizer, TexelSample};
-use crate::ray::Scene;
+use crate::ray::{Scene, BUNDLE};
+use crate::terminator::{lift_fraction, smooth_surface_lift};
 use crate::{Error, Result};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -73,17 +86,42 @@ pub struct AoSettings {
     /// most this (AO units; see the module documentation); `samples` is then the maximum. `0`:
     /// every texel traces `samples` rays.
     pub noise_threshold: f32,
+    /// The shadow-terminator cutoff (Cycles' *Geometry Offset*, in [0, 1]; see the module
+    /// documentation): `0` traces every ray from the surface point.
+    pub terminator_offset: f32,
+}
+
+/// Which surface an AO map is traced from (CLI: `--high` given or not; TOML `from`: `low` |
+/// `high`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
+pub enum AoSource {
+    /// The baked (low) mesh itself, with the occluders ([`bake_ao_map`]).
+    #[default]
+    Low,
+    /// The high mesh at the points the normal-bake rays find ([`bake_ao_map_from_high`]).
+    High,
 }
 
 /// The default [`AoSettings::noise_threshold`].
 pub const DEFAULT_NOISE_THRESHOLD: f32 = 0.002;
+
+/// The default [`AoSettings::terminator_offset`]: Cycles' default.
+pub use crate::terminator::DEFAULT_TERMINATOR_OFFSET;
 
 /// The first round of an adaptive bake: rays every texel traces at least.
 pub const ADAPTIVE_MIN_SAMPLES: u32 = 16;
 
 impl Default for AoSettings {
     fn default() -> Self {
-        AoSettings { samples: 256, max_distance: None, dilate: 8, noise_threshold: DEFAULT_NOISE_THRESHOLD }
+        AoSettings {
+            samples: 256,
+            max_distance: None,
+            dilate: 8,
+            noise_threshold: DEFAULT_NOISE_THRESHOLD,
+            terminator_offset: DEFAULT_TERMINATOR_OFFSET,
+        }
     }
 }
 
@@ -94,7 +132,8 @@ impl AoSettings {
     }
 
     /// The first setting out of its range, as its flag and what is wrong with it: `samples` at
-    /// least 1, a given `max_distance` positive, `noise_threshold` in [0, 1).
+    /// least 1, a given `max_distance` positive, `noise_threshold` in [0, 1), `terminator_offset`
+    /// in [0, 1].
     pub fn problem(&self) -> Option<(&'static str, String)> {
         if self.samples == 0 {
             return Some(("--samples", "must be at least 1".into()));
@@ -107,6 +146,10 @@ impl AoSettings {
         let t = self.noise_threshold;
         if !(t.is_finite() && (0.0..1.0).contains(&t)) {
             return Some(("--noise-threshold", format!("must be in [0, 1) (got {t})")));
+        }
+        let c = self.terminator_offset;
+        if !(0.0..=1.0).contains(&c) {
+            return Some(("--terminator-offset", format!("must be in [0, 1] (got {c})")));
         }
         None
     }
@@ -146,6 +189,9 @@ pub struct AoMap {
     pub baked: Vec<bool>,
     /// Texels baked (with a centre inside a chart or conservative edge texels).
     pub texels: u64,
+    /// Texels of the charts left to dilation because their normal-bake ray found no high
+    /// surface ([`bake_ao_map_from_high`]; 0 for a bake of the mesh itself).
+    pub missed: u64,
     /// Rays traced (`texels × samples` without adaptive sampling, fewer with it).
     pub rays: u64,
     /// AO distance used, world units.
@@ -209,7 +255,12 @@ pub fn bake_ao_map(
     let bvh_seconds = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let sampling = Sampling { samples: settings.samples, threshold: settings.noise_threshold, distance };
+    let sampling = Sampling {
+        samples: settings.samples,
+        threshold: settings.noise_threshold,
+        distance,
+        terminator: Terminator::new(mesh, settings.terminator_offset),
+    };
     let tiles: Vec<Vec<(u32, f32, u32)>> = (0..raster.tile_count())
         .into_par_iter()
         .map(|i| {
@@ -239,11 +290,127 @@ pub fn bake_ao_map(
         image,
         baked,
         texels,
+        missed: 0,
         rays,
         max_distance: distance,
         skipped_triangles: raster.skipped_triangles(),
         timings: AoTimings { bvh_seconds, trace_seconds, dilate_seconds },
     })
+}
+
+/// Bakes the AO map of `low` from the high mesh: per low texel centre, the high surface point
+/// the normal bake with `projection` and `cage` finds ([`crate::normal::high_hits`]: its ray
+/// window, cage and hit rule; the map size is `projection.width × projection.height`), and AO there about the
+/// high mesh's interpolated normal, against the high mesh and `occluders` (the low mesh casts
+/// nothing), skipping the high triangle the point lies on; the terminator offset acts on the
+/// high triangles. This is what Blender's selected-to-active AO bake computes. Texels whose ray
+/// finds no high surface are not baked (they are filled by dilation, like the padding) and are
+/// counted in [`AoMap::missed`]. `max_distance: None` takes the default fraction of `low`'s
+/// diagonal.
+pub fn bake_ao_map_from_high(
+    low: &Mesh,
+    high: &Mesh,
+    cage: Option<&Mesh>,
+    occluders: &[&Mesh],
+    projection: &NormalBakeOptions,
+    settings: &AoSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<AoMap> {
+    settings.check()?;
+    let (width, height) = (projection.width, projection.height);
+    let distance = settings.distance_for(low);
+    let t0 = Instant::now();
+    let hits = high_hits(low, high, cage, projection)?;
+    let scene = build_scene(high, occluders);
+    let bvh_seconds = t0.elapsed().as_secs_f64();
+
+    let t1 = Instant::now();
+    let sampling = Sampling {
+        samples: settings.samples,
+        threshold: settings.noise_threshold,
+        distance,
+        terminator: Terminator::new(high, settings.terminator_offset),
+    };
+    // Without normals the high is shaded flat, as the rasterizer shades a low without them.
+    let high_normals = high.normals.as_deref();
+    let chunk = 4096;
+    let results: Vec<(u32, f32, u32)> = hits
+        .par_chunks(chunk)
+        .flat_map_iter(|c| {
+            let out: Vec<(u32, f32, u32)> = c
+                .iter()
+                .filter(|h| h.triangle != u32::MAX)
+                .map(|h| {
+                    let s = high_sample(high, high_normals, h);
+                    let (ao, rays) = texel_ao_dispatch(&scene, &s, width, &sampling);
+                    (h.y * width + h.x, ao, rays)
+                })
+                .collect();
+            progress(c.len() as u64);
+            out
+        })
+        .collect();
+    let trace_seconds = t1.elapsed().as_secs_f64();
+
+    let t2 = Instant::now();
+    let mut image = Image::new(width, height, 1, ColorSpace::Linear, 1.0);
+    let mut baked = vec![false; (width * height) as usize];
+    let (mut texels, mut rays) = (0u64, 0u64);
+    for (i, v, n) in results {
+        image.data[i as usize] = v;
+        baked[i as usize] = true;
+        texels += 1;
+        rays += n as u64;
+    }
+    let missed = hits.iter().filter(|h| h.triangle == u32::MAX).count() as u64;
+    let mut covered = baked.clone();
+    dilate(&mut image, &mut covered, settings.dilate);
+    let dilate_seconds = t2.elapsed().as_secs_f64();
+    Ok(AoMap {
+        image,
+        baked,
+        texels,
+        missed,
+        rays,
+        max_distance: distance,
+        skipped_triangles: 0,
+        timings: AoTimings { bvh_seconds, trace_seconds, dilate_seconds },
+    })
+}
+
+/// The high surface point of `hit` as a texel sample of the high mesh (its position, unit
+/// shading normal: the interpolated vertex normal, or the face normal without normals).
+fn high_sample(high: &Mesh, normals: Option<&[Vec3]>, hit: &HighHit) -> TexelSample {
+    let t = hit.triangle;
+    let idx = high.indices[t as usize];
+    let b = hit.barycentrics;
+    let pos = |k: usize| high.positions[idx[k] as usize];
+    let position = pos(0) * b[0] + pos(1) * b[1] + pos(2) * b[2];
+    let geometric_normal = high.face_normal_scaled(t as usize).normalize_or_zero();
+    let normal = normals
+        .map(|n| {
+            (n[idx[0] as usize] * b[0] + n[idx[1] as usize] * b[1] + n[idx[2] as usize] * b[2])
+                .normalize_or_zero()
+        })
+        .filter(|n| *n != Vec3::ZERO)
+        .unwrap_or(geometric_normal);
+    TexelSample {
+        x: hit.x,
+        y: hit.y,
+        sub: 0,
+        triangle: t,
+        barycentrics: b,
+        uv: glam::Vec2::ZERO,
+        inside: true,
+        position,
+        normal,
+        geometric_normal,
+    }
+}
+
+crate::simd::compile_twice! {
+    /// [`texel_ao`] on the widest instruction set this CPU has (as [`shade`]).
+    fn texel_ao_dispatch(scene: &Scene, s: &TexelSample, width: u32, sampling: &Sampling<'_>) -> (f32, u32) = texel_ao;
 }
 
 /// Bakes AO at every vertex of `mesh`, about its vertex normal (the mesh's normals, or
@@ -269,16 +436,23 @@ pub fn bake_ao_vertices(
             &computed
         }
     };
-    let sampling = Sampling { samples: settings.samples, threshold: settings.noise_threshold, distance };
+    let sampling = Sampling {
+        samples: settings.samples,
+        threshold: settings.noise_threshold,
+        distance,
+        terminator: Terminator::new(mesh, settings.terminator_offset),
+    };
+    let corners = sampling.terminator.as_ref().map(|_| lift_corners(mesh, normals));
     let (values, rays): (Vec<f32>, Vec<u32>) = (0..mesh.positions.len())
         .into_par_iter()
         .with_min_len(64)
         .map(|v| {
             let n = normals[v].normalize_or_zero();
+            let corner = corners.as_ref().map_or(NO_CORNER, |c| c[v]);
             let value = if n == Vec3::ZERO {
                 (1.0, 0)
             } else {
-                vertex_ao(&scene, mesh.positions[v], n, v as u32, &sampling)
+                vertex_ao(&scene, mesh.positions[v], n, v as u32, corner, &sampling)
             };
             if v % 1024 == 1023 {
                 progress(1024);
@@ -301,14 +475,86 @@ fn build_scene(mesh: &Mesh, occluders: &[&Mesh]) -> Scene {
     Scene::new(&all)
 }
 
-/// How many rays a texel traces, and how far they reach.
-struct Sampling {
+/// How many rays a texel traces, how far they reach, and where they start.
+struct Sampling<'a> {
     /// Rays per texel (the maximum with adaptive sampling).
     samples: u32,
     /// [`AoSettings::noise_threshold`]; 0 = fixed sampling.
     threshold: f32,
     /// AO distance.
     distance: f32,
+    /// The shadow-terminator offset, `None` when off (cutoff 0, or a mesh without normals).
+    terminator: Option<Terminator<'a>>,
+}
+
+/// What the shadow-terminator offset needs of the baked mesh (the first mesh of the scene).
+struct Terminator<'a> {
+    /// [`AoSettings::terminator_offset`], > 0.
+    cutoff: f32,
+    mesh: &'a Mesh,
+    normals: &'a [Vec3],
+}
+
+impl<'a> Terminator<'a> {
+    fn new(mesh: &'a Mesh, cutoff: f32) -> Option<Terminator<'a>> {
+        let normals = mesh.normals.as_deref()?;
+        (cutoff > 0.0).then_some(Terminator { cutoff, mesh, normals })
+    }
+
+    /// The lift of the point with barycentrics `w` of triangle `t`, with `ng` its geometric
+    /// normal on the side of the shading normal.
+    #[inline(always)]
+    fn lift(&self, t: u32, w: [f32; 3], ng: Vec3) -> Vec3 {
+        let idx = self.mesh.indices[t as usize];
+        let v = idx.map(|i| self.mesh.positions[i as usize]);
+        let n = idx.map(|i| self.normals[i as usize].normalize_or_zero());
+        if n[0] == n[1] && n[1] == n[2] {
+            // A flat-shaded triangle (Cycles lifts only smooth-shaded ones).
+            return Vec3::ZERO;
+        }
+        let lift = smooth_surface_lift(v, n, w, ng);
+        if lift.is_finite() {
+            lift
+        } else {
+            Vec3::ZERO
+        }
+    }
+}
+
+/// Where the rays of one texel (or vertex) start: the surface point nudged off its triangle, and
+/// with the terminator offset the lift and what decides its fraction per ray.
+#[derive(Clone, Copy)]
+struct Origin {
+    /// The surface point moved off the surface ([`Scene::offset_origin`]).
+    base: Vec3,
+    /// The triangle rays skip unless a lifted ray goes below it (`u32::MAX`: none).
+    skip: u32,
+    /// The full lift (zero: no terminator offset here).
+    lift: Vec3,
+    /// The unit geometric normal on the side of the shading normal (lift fractions, and the side
+    /// below which a lifted ray may hit its own triangle).
+    ng: Vec3,
+    /// The cutoff.
+    cutoff: f32,
+}
+
+/// No incident triangle to lift a vertex with.
+const NO_CORNER: (u32, u8) = (u32::MAX, 0);
+
+/// Per vertex, the incident triangle whose geometric normal is nearest the vertex normal, and
+/// the vertex's corner in it ([`NO_CORNER`] for a vertex of no triangle).
+fn lift_corners(mesh: &Mesh, normals: &[Vec3]) -> Vec<(u32, u8)> {
+    let mut best = vec![(NO_CORNER, f32::NEG_INFINITY); mesh.positions.len()];
+    for (t, idx) in mesh.indices.iter().enumerate() {
+        let ng = mesh.face_normal_scaled(t).normalize_or_zero();
+        for (k, &v) in idx.iter().enumerate() {
+            let d = ng.dot(normals[v as usize].normalize_or_zero());
+            if ng != Vec3::ZERO && d > best[v as usize].1 {
+                best[v as usize] = ((t as u32, k as u8), d);
+            }
+        }
+    }
+    best.into_iter().map(|(c, _)| c).collect()
 }
 
 crate::simd::compile_twice! {
@@ -320,7 +566,7 @@ crate::simd::compile_twice! {
     /// instead of building the whole crate with `-C target-cpu`, which would make binaries fail
     /// on older CPUs. Both copies compute the same floats, so the output does not depend on the
     /// CPU.
-    fn shade(scene: &Scene, texels: &[TexelSample], width: u32, sampling: &Sampling) -> Vec<(u32, f32, u32)> =
+    fn shade(scene: &Scene, texels: &[TexelSample], width: u32, sampling: &Sampling<'_>) -> Vec<(u32, f32, u32)> =
         shade_portable;
 }
 
@@ -329,7 +575,7 @@ fn shade_portable(
     scene: &Scene,
     texels: &[TexelSample],
     width: u32,
-    sampling: &Sampling,
+    sampling: &Sampling<'_>,
 ) -> Vec<(u32, f32, u32)> {
     // A plain loop, not an iterator chain: the closure of `map` would be a function of its own,
     // compiled without the caller's target features.
@@ -342,29 +588,61 @@ fn shade_portable(
 }
 
 crate::simd::compile_twice! {
-    /// AO at vertex `v` (position `p`, unit normal `n`) and the rays it took, on the widest
-    /// instruction set this CPU has (as [`shade`]).
-    fn vertex_ao(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) = vertex_ao_portable;
+    /// AO at vertex `v` (position `p`, unit normal `n`, lifted as corner `corner.1` of triangle
+    /// `corner.0`) and the rays it took, on the widest instruction set this CPU has (as
+    /// [`shade`]).
+    fn vertex_ao(scene: &Scene, p: Vec3, n: Vec3, v: u32, corner: (u32, u8), sampling: &Sampling<'_>) -> (f32, u32) =
+        vertex_ao_portable;
 }
 
 #[inline(always)]
-fn vertex_ao_portable(scene: &Scene, p: Vec3, n: Vec3, v: u32, sampling: &Sampling) -> (f32, u32) {
-    ao_at(scene, scene.offset_origin(p, n), n, u32::MAX, v, sampling)
+fn vertex_ao_portable(
+    scene: &Scene,
+    p: Vec3,
+    n: Vec3,
+    v: u32,
+    corner: (u32, u8),
+    sampling: &Sampling<'_>,
+) -> (f32, u32) {
+    let mut origin =
+        Origin { base: scene.offset_origin(p, n), skip: u32::MAX, lift: Vec3::ZERO, ng: n, cutoff: 0.0 };
+    if let (Some(term), true) = (&sampling.terminator, corner != NO_CORNER) {
+        let (t, k) = corner;
+        let ng = term.mesh.face_normal_scaled(t as usize).normalize_or_zero();
+        let ng = if ng.dot(n) < 0.0 { -ng } else { ng };
+        let mut w = [0.0; 3];
+        w[k as usize] = 1.0;
+        origin.lift = term.lift(t, w, ng);
+        origin.ng = ng;
+        origin.cutoff = term.cutoff;
+    }
+    ao_at(scene, &origin, n, v, sampling)
 }
 
 /// AO of one texel sample and the rays it took.
 #[inline(always)]
-fn texel_ao(scene: &Scene, s: &TexelSample, width: u32, sampling: &Sampling) -> (f32, u32) {
+fn texel_ao(scene: &Scene, s: &TexelSample, width: u32, sampling: &Sampling<'_>) -> (f32, u32) {
+    let origin = texel_origin(scene, s, sampling);
+    ao_at(scene, &origin, s.normal, s.y * width + s.x, sampling)
+}
+
+/// Where the rays of texel sample `s` start.
+#[inline(always)]
+fn texel_origin(scene: &Scene, s: &TexelSample, sampling: &Sampling<'_>) -> Origin {
     let n = s.normal;
     let ng = if s.geometric_normal.dot(n) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
-    let origin = scene.offset_origin(s.position, ng);
-    ao_at(scene, origin, n, s.triangle, s.y * width + s.x, sampling)
+    let base = scene.offset_origin(s.position, ng);
+    let (lift, cutoff) = match &sampling.terminator {
+        Some(term) => (term.lift(s.triangle, s.barycentrics, ng), term.cutoff),
+        None => (Vec3::ZERO, 0.0),
+    };
+    Origin { base, skip: s.triangle, lift, ng, cutoff }
 }
 
 /// The cosine-weighted visible fraction at `origin` about unit `n`, from up to
-/// `sampling.samples` rays scrambled by `seed`, skipping triangle `skip`; and the rays traced.
+/// `sampling.samples` rays scrambled by `seed`; and the rays traced.
 #[inline(always)]
-fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, sampling: &Sampling) -> (f32, u32) {
+fn ao_at(scene: &Scene, origin: &Origin, n: Vec3, seed: u32, sampling: &Sampling<'_>) -> (f32, u32) {
     let frame = Frame::new(n);
     let seq = Sequence::new(seed);
     let samples = sampling.samples;
@@ -376,7 +654,12 @@ fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, sampling: &
         while i < round_end {
             let count = (round_end - i).min(LANES as u32);
             let dirs = directions(&seq, &frame, i);
-            let occluded = scene.occluded_bundle(origin, &dirs, count as usize, sampling.distance, skip);
+            let occluded = if origin.lift == Vec3::ZERO {
+                scene.occluded_bundle(origin.base, &dirs, count as usize, sampling.distance, origin.skip)
+            } else {
+                let (origins, skips) = lifted_origins(origin, n, &dirs);
+                scene.occluded_rays(&origins, &dirs, &skips, count as usize, sampling.distance)
+            };
             visible += count - occluded.count_ones();
             i += count;
         }
@@ -386,6 +669,29 @@ fn ao_at(scene: &Scene, origin: Vec3, n: Vec3, skip: u32, seed: u32, sampling: &
         round_end = i.saturating_mul(2).min(samples);
     }
     (visible as f32 / i as f32, i)
+}
+
+/// Per ray of a bundle, its origin with the terminator offset's lift (the fraction of
+/// [`lift_fraction`]) and the triangle it skips: the one it leaves, unless it is lifted and
+/// leaves below that triangle's plane.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane loops: one index across several arrays
+fn lifted_origins(o: &Origin, n: Vec3, dirs: &[[f32; BUNDLE]; 3]) -> ([[f32; BUNDLE]; 3], [u32; BUNDLE]) {
+    let mut origins = [[0.0; BUNDLE]; 3];
+    let mut skips = [o.skip; BUNDLE];
+    for j in 0..BUNDLE {
+        let d = Vec3::new(dirs[0][j], dirs[1][j], dirs[2][j]);
+        let ng_dot_l = o.ng.dot(d);
+        let f = lift_fraction(o.cutoff, n.dot(d), ng_dot_l);
+        let p = if f > 0.0 { o.base + o.lift * f } else { o.base };
+        if f > 0.0 && ng_dot_l <= 0.0 {
+            skips[j] = u32::MAX;
+        }
+        for (a, v) in p.to_array().into_iter().enumerate() {
+            origins[a][j] = v;
+        }
+    }
+    (origins, skips)
 }
 
 /// Whether a texel with `visible` of `n` rays unoccluded has an estimated RMS error
@@ -402,6 +708,7 @@ pub fn converged(visible: u32, n: u32, threshold: f32) -> bool {
 /// The rays the baker traces for texel sample `s` of a `width`-wide map: `(origin, unit
 /// direction)` for each of `samples` samples, the triangle they skip being `s.triangle`. For
 /// benchmarks and cross-checks against other ray engines.
+/// (Traced without the terminator offset.)
 pub fn texel_rays(scene: &Scene, s: &TexelSample, width: u32, samples: u32) -> Vec<(Vec3, Vec3)> {
     let n = s.normal;
     let ng = if s.geometric_normal.dot(n) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
@@ -760,7 +1067,7 @@ mod tests {
             (0..raster.tile_count()).flat_map(|i| raster.rasterize_tile(i)).collect();
         assert!(texels.len() > 200);
         for (samples, threshold) in [(61, 0.0), (256, DEFAULT_NOISE_THRESHOLD)] {
-            let sampling = Sampling { samples, threshold, distance: 2.0 };
+            let sampling = Sampling { samples, threshold, distance: 2.0, terminator: None };
             let (a, b) =
                 (shade(&scene, &texels, 24, &sampling), shade_portable(&scene, &texels, 24, &sampling));
             let bits =
@@ -769,8 +1076,8 @@ mod tests {
             assert!(a.iter().any(|t| t.1 < 0.9) && a.iter().all(|t| (0.0..=1.0).contains(&t.1)));
             for (v, (&p, &n)) in mesh.positions.iter().zip(mesh.normals.as_ref().unwrap()).enumerate() {
                 let (a, b) = (
-                    vertex_ao(&scene, p, n, v as u32, &sampling),
-                    vertex_ao_portable(&scene, p, n, v as u32, &sampling),
+                    vertex_ao(&scene, p, n, v as u32, NO_CORNER, &sampling),
+                    vertex_ao_portable(&scene, p, n, v as u32, NO_CORNER, &sampling),
                 );
                 assert_eq!((a.0.to_bits(), a.1), (b.0.to_bits(), b.1));
             }

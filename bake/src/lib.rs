@@ -20,6 +20,7 @@ pub mod raster;
 pub mod ray;
 pub mod simd;
 pub mod tangent;
+pub mod terminator;
 pub mod texture;
 pub mod weld;
 

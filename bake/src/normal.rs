@@ -60,6 +60,10 @@ use std::time::Instant;
 /// diagonal, when neither a distance nor a cage is given.
 pub const DEFAULT_WINDOW_FRACTION: f32 = 0.025;
 
+/// How far a conservative edge sample whose ray missed is moved into its triangle before it is
+/// traced again, as a fraction of the barycentric range.
+const EDGE_NUDGE: f32 = 1e-4;
+
 /// With [`HitSelection::NearestToSurface`], how far behind the low surface point both rays
 /// start, as a fraction of the whole window (front + back).
 const NEAREST_LEAD: f32 = 0.005;
@@ -523,6 +527,53 @@ impl Tracer<'_> {
             traced.push(self.finish(&a, [h, None]));
             k += 1;
         }
+        self.retry_edge_misses(samples, traced);
+    }
+
+    /// A conservative edge sample lies exactly on its triangle's edge, where the ray can slip
+    /// between the high triangles that meet there (a low mesh baked onto itself missed 0.1% of
+    /// its texels, all on chart borders): such a sample that missed is traced once more from its
+    /// point moved a hair ([`EDGE_NUDGE`] of the barycentric range) toward the triangle's centre.
+    /// Samples that hit keep their hit, so only former misses change.
+    #[inline(never)]
+    fn retry_edge_misses(&self, samples: &[TexelSample], traced: &mut [Traced]) {
+        for (s, t) in samples.iter().zip(traced.iter_mut()) {
+            if s.inside || t.triangle != u32::MAX {
+                continue;
+            }
+            let s = self.nudged(s);
+            let plan = self.plan(&s);
+            let Some(group) = plan.group else { continue };
+            let hits = match plan.rays() {
+                2 => self.closest2(group, plan.o, plan.dir, plan.max),
+                1 => [
+                    group.scene.closest_hit_where(plan.o[0], plan.dir[0], plan.max[0], |local| {
+                        !self.opts.ignore_backfaces
+                            || self.high_face_normals[group.high_triangle(local) as usize].dot(plan.dir[0])
+                                <= 0.0
+                    }),
+                    None,
+                ],
+                _ => continue,
+            };
+            *t = self.finish(&plan, hits);
+        }
+    }
+
+    /// `s` with its barycentrics pulled toward the triangle's centre by [`EDGE_NUDGE`], its
+    /// position and shading normal recomputed there.
+    fn nudged(&self, s: &TexelSample) -> TexelSample {
+        let b = s.barycentrics.map(|w| w * (1.0 - EDGE_NUDGE) + EDGE_NUDGE / 3.0);
+        let idx = self.low.indices[s.triangle as usize];
+        let pos = |k: usize| self.low.positions[idx[k] as usize];
+        let position = pos(0) * b[0] + pos(1) * b[1] + pos(2) * b[2];
+        let normal = match &self.low.normals {
+            Some(n) => {
+                crate::normals::interpolate(n, self.low, s.triangle, Vec3::from_array(b)).unwrap_or(s.normal)
+            }
+            None => s.normal,
+        };
+        TexelSample { barycentrics: b, position, normal, ..*s }
     }
 
     /// The second half of a sample, from what its ray found: the high normal at the hit in the
@@ -768,6 +819,152 @@ fn validate_options(opts: &NormalBakeOptions) -> Result<u32> {
     Ok(n)
 }
 
+/// The ray setup of a bake of `high` onto `low` (which has its tangents when the bake needs
+/// them), with `n`×`n` samples per texel: the window, the high BVHs, the rasterizer. Fills the
+/// window, name-matching and rasterizer fields of `stats`.
+fn prepare<'a>(
+    low: &'a Mesh,
+    high: &'a Mesh,
+    cage: Option<&'a Mesh>,
+    opts: &'a NormalBakeOptions,
+    n: u32,
+    wide: bool,
+    stats: &mut NormalBakeStats,
+) -> Result<(Tracer<'a>, Rasterizer<'a>)> {
+    let default_window = DEFAULT_WINDOW_FRACTION * low.bounds().diagonal();
+    let front = opts.max_front.unwrap_or(default_window);
+    let back = opts.max_back.unwrap_or(default_window);
+    stats.max_front = front;
+    stats.max_back = back;
+    stats.window_source = if cage.is_some() {
+        "cage"
+    } else if opts.max_front.is_some() && opts.max_back.is_some() {
+        "options"
+    } else {
+        "bounding_box"
+    };
+    if cage.is_none() && front + back <= 0.0 {
+        return Err(Error::Invalid("the ray window is empty (max-front + max-back = 0)".into()));
+    }
+
+    // BVHs: at most one ray per sample of each texel, so with few rays per high triangle the
+    // cheaper Morton build pays (`BuildQuality::for_workload`; either tree gives the same hits).
+    let rays = opts.width as u64 * opts.height as u64 * opts.samples_per_texel as u64;
+    let scene =
+        |m: &Mesh| Scene::with_quality(&[m], BuildQuality::for_workload(rays, m.indices.len() as u64));
+    let high_face_normals: Vec<Vec3> = (0..high.indices.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|t| high.face_normal_scaled(t).normalize_or_zero())
+        .collect();
+    let (groups, low_group) = if opts.match_by_name {
+        if low.ranges.is_empty() || high.ranges.is_empty() {
+            return Err(Error::Invalid(
+                "match by name needs named objects in both meshes (glTF nodes or OBJ objects)".into(),
+            ));
+        }
+        let mut by_name: BTreeMap<&str, Vec<u32>> = BTreeMap::new();
+        for r in &high.ranges {
+            by_name.entry(base_name(&r.name)).or_default().extend(r.start..r.start + r.count);
+        }
+        let names: Vec<&str> = by_name.keys().copied().collect();
+        let groups: Vec<HighGroup> = by_name
+            .values()
+            .map(|tris| HighGroup { scene: scene(&sub_mesh(high, tris)), ids: Some(tris.clone()) })
+            .collect();
+        let mut low_group = vec![u32::MAX; low.indices.len()];
+        for r in &low.ranges {
+            match names.binary_search(&base_name(&r.name)) {
+                Ok(k) => low_group[r.start as usize..(r.start + r.count) as usize].fill(k as u32),
+                Err(_) => {
+                    if !stats.unmatched_low_objects.contains(&r.name) {
+                        stats.unmatched_low_objects.push(r.name.clone());
+                    }
+                }
+            }
+        }
+        (groups, Some(low_group))
+    } else {
+        (vec![HighGroup { scene: scene(high), ids: None }], None)
+    };
+
+    let raster = Rasterizer::new(low, opts.width, opts.height, n)?;
+    stats.skipped_low_triangles = raster.skipped_triangles();
+    let ray_normals = (opts.ray_normals == RayNormals::Averaged && cage.is_none())
+        .then(|| crate::normals::smooth_normals(low));
+    let lanes8 =
+        !opts.object_space && high.normals.is_some() && low.normals.is_some() && low.tangents.is_some();
+    let tracer = Tracer {
+        low,
+        cage,
+        high,
+        high_face_normals,
+        groups,
+        low_group,
+        ray_normals,
+        front,
+        back,
+        opts,
+        wide: wide && crate::simd::x86_64_v3().is_some(),
+        lanes8,
+    };
+    Ok((tracer, raster))
+}
+
+/// Where the normal baker's ray of one low texel met the high mesh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HighHit {
+    /// Texel column.
+    pub x: u32,
+    /// Texel row (0 = top).
+    pub y: u32,
+    /// High triangle id (`u32::MAX`: the ray found no high surface in its window).
+    pub triangle: u32,
+    /// Weights of that triangle's corners at the hit.
+    pub barycentrics: [f32; 3],
+}
+
+/// The high surface point the normal bake of `high` onto `low` with `opts` finds for each low
+/// texel centre (its ray and hit rule, one sample per texel whatever `opts.samples_per_texel`
+/// says): the texels of the map in a fixed order, each with its high triangle and
+/// barycentrics, or a miss. `low` needs UVs and normals.
+pub fn high_hits(
+    low: &Mesh,
+    high: &Mesh,
+    cage: Option<&Mesh>,
+    opts: &NormalBakeOptions,
+) -> Result<Vec<HighHit>> {
+    let opts = NormalBakeOptions { samples_per_texel: 1, object_space: true, ..opts.clone() };
+    validate_options(&opts)?;
+    low.validate().map_err(|e| Error::Invalid(format!("low mesh: {e}")))?;
+    high.validate().map_err(|e| Error::Invalid(format!("high mesh: {e}")))?;
+    if low.uvs.is_none() {
+        return Err(Error::Invalid("the low mesh has no UVs (run `kiln atlas` first)".into()));
+    }
+    if low.normals.is_none() {
+        return Err(Error::Invalid("the low mesh has no normals".into()));
+    }
+    if cage.is_some_and(|c| c.indices.len() != low.indices.len()) {
+        return Err(Error::Invalid("the cage must have the low mesh's triangles".into()));
+    }
+    let mut stats = NormalBakeStats::default();
+    let (tracer, raster) = prepare(low, high, cage, &opts, 1, true, &mut stats)?;
+    let per_tile: Vec<Vec<HighHit>> = (0..raster.tile_count())
+        .into_par_iter()
+        .map(|i| {
+            let samples = raster.rasterize_tile(i);
+            let mut traced = Vec::with_capacity(samples.len());
+            tracer.trace_all(&samples, &mut traced);
+            samples
+                .iter()
+                .zip(&traced)
+                .map(|(s, t)| HighHit { x: s.x, y: s.y, triangle: t.triangle, barycentrics: t.barycentrics })
+                .collect()
+        })
+        .collect();
+    Ok(per_tile.into_iter().flatten().collect())
+}
+
 /// Bakes a normal map of `high` onto the UVs of `low`. `low` needs UVs and normals; its
 /// MikkTSpace tangents are generated when absent. `cage`, when given, must have the low mesh's
 /// triangles (same count and corner order).
@@ -830,87 +1027,10 @@ fn bake_normal_map_with(
     let low = low.as_ref();
     stats.seconds.tangents = t0.elapsed().as_secs_f64();
 
-    let default_window = DEFAULT_WINDOW_FRACTION * low.bounds().diagonal();
-    let front = opts.max_front.unwrap_or(default_window);
-    let back = opts.max_back.unwrap_or(default_window);
-    stats.max_front = front;
-    stats.max_back = back;
-    stats.window_source = if cage.is_some() {
-        "cage"
-    } else if opts.max_front.is_some() && opts.max_back.is_some() {
-        "options"
-    } else {
-        "bounding_box"
-    };
-    if cage.is_none() && front + back <= 0.0 {
-        return Err(Error::Invalid("the ray window is empty (max-front + max-back = 0)".into()));
-    }
-
-    // BVHs: at most one ray per sample of each texel, so with few rays per high triangle the
-    // cheaper Morton build pays (`BuildQuality::for_workload`; either tree gives the same hits).
     let t1 = Instant::now();
-    let rays = opts.width as u64 * opts.height as u64 * opts.samples_per_texel as u64;
-    let scene =
-        |m: &Mesh| Scene::with_quality(&[m], BuildQuality::for_workload(rays, m.indices.len() as u64));
-    let high_face_normals: Vec<Vec3> = (0..high.indices.len())
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(|t| high.face_normal_scaled(t).normalize_or_zero())
-        .collect();
-    let (groups, low_group) = if opts.match_by_name {
-        if low.ranges.is_empty() || high.ranges.is_empty() {
-            return Err(Error::Invalid(
-                "match by name needs named objects in both meshes (glTF nodes or OBJ objects)".into(),
-            ));
-        }
-        let mut by_name: BTreeMap<&str, Vec<u32>> = BTreeMap::new();
-        for r in &high.ranges {
-            by_name.entry(base_name(&r.name)).or_default().extend(r.start..r.start + r.count);
-        }
-        let names: Vec<&str> = by_name.keys().copied().collect();
-        let groups: Vec<HighGroup> = by_name
-            .values()
-            .map(|tris| HighGroup { scene: scene(&sub_mesh(high, tris)), ids: Some(tris.clone()) })
-            .collect();
-        let mut low_group = vec![u32::MAX; low.indices.len()];
-        for r in &low.ranges {
-            match names.binary_search(&base_name(&r.name)) {
-                Ok(k) => low_group[r.start as usize..(r.start + r.count) as usize].fill(k as u32),
-                Err(_) => {
-                    if !stats.unmatched_low_objects.contains(&r.name) {
-                        stats.unmatched_low_objects.push(r.name.clone());
-                    }
-                }
-            }
-        }
-        (groups, Some(low_group))
-    } else {
-        (vec![HighGroup { scene: scene(high), ids: None }], None)
-    };
+    let (tracer, raster) = prepare(low, high, cage, opts, n, wide, &mut stats)?;
     stats.seconds.bvh = t1.elapsed().as_secs_f64();
-
-    // Rays.
     let t2 = Instant::now();
-    let raster = Rasterizer::new(low, opts.width, opts.height, n)?;
-    stats.skipped_low_triangles = raster.skipped_triangles();
-    let ray_normals = (opts.ray_normals == RayNormals::Averaged && cage.is_none())
-        .then(|| crate::normals::smooth_normals(low));
-    let lanes8 =
-        !opts.object_space && high.normals.is_some() && low.normals.is_some() && low.tangents.is_some();
-    let tracer = Tracer {
-        low,
-        cage,
-        high,
-        high_face_normals,
-        groups,
-        low_group,
-        ray_normals,
-        front,
-        back,
-        opts,
-        wide: wide && crate::simd::x86_64_v3().is_some(),
-        lanes8,
-    };
     let width = opts.width as usize;
     let per_tile: Vec<Vec<TexelOut>> =
         (0..raster.tile_count()).into_par_iter().map(|i| bake_tile(&tracer, &raster, i, width)).collect();

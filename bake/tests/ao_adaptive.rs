@@ -11,7 +11,13 @@ mod quad;
 use quad::quad;
 
 fn bake(receiver: &Mesh, occluders: &[&Mesh], res: u32, samples: u32, threshold: f32, d: f32) -> AoMap {
-    let settings = AoSettings { samples, max_distance: Some(d), dilate: 0, noise_threshold: threshold };
+    let settings = AoSettings {
+        samples,
+        max_distance: Some(d),
+        dilate: 0,
+        noise_threshold: threshold,
+        terminator_offset: 0.0,
+    };
     bake_ao_map(receiver, occluders, res, res, &settings, &|_| {}).unwrap()
 }
 

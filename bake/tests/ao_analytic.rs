@@ -10,7 +10,7 @@ mod quad;
 use quad::quad;
 
 fn settings(samples: u32, d: f32) -> AoSettings {
-    AoSettings { samples, max_distance: Some(d), dilate: 0, noise_threshold: 0.0 }
+    AoSettings { samples, max_distance: Some(d), dilate: 0, noise_threshold: 0.0, terminator_offset: 0.0 }
 }
 
 fn baked_values(ao: &kiln_bake::ao::AoMap) -> Vec<f32> {
@@ -144,7 +144,13 @@ fn identical_on_one_and_two_threads() {
                 &[&wall],
                 64,
                 64,
-                &AoSettings { samples: 32, max_distance: Some(1.0), dilate: 4, noise_threshold: 0.0 },
+                &AoSettings {
+                    samples: 32,
+                    max_distance: Some(1.0),
+                    dilate: 4,
+                    noise_threshold: 0.0,
+                    terminator_offset: 0.0,
+                },
                 &|_| {},
             )
             .unwrap()
@@ -153,4 +159,89 @@ fn identical_on_one_and_two_threads() {
     };
     let (a, b) = (run(1), run(2));
     assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()));
+}
+
+/// An icosahedron subdivided once (80 triangles) inscribed in the unit sphere, with the sphere's
+/// normals at its vertices, each triangle on a UV cell of its own.
+fn coarse_smooth_sphere() -> Mesh {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let v: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let faces = [
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let mut tris = Vec::new();
+    for f in faces {
+        let [a, b, c] = f.map(|i| v[i]);
+        let (ab, bc, ca) = ((a + b).normalize(), (b + c).normalize(), (c + a).normalize());
+        tris.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    let cells = 9;
+    let mut mesh = Mesh::default();
+    let (mut positions, mut normals, mut uvs, mut indices) = (vec![], vec![], vec![], vec![]);
+    for (k, tri) in tris.iter().enumerate() {
+        let (cx, cy) = ((k % cells) as f32, (k / cells) as f32);
+        let cell = |u: f32, v: f32| glam::Vec2::new((cx + u) / cells as f32, (cy + v) / cells as f32);
+        let base = positions.len() as u32;
+        positions.extend_from_slice(tri);
+        normals.extend(tri.iter().map(|p| p.normalize()));
+        uvs.extend([cell(0.1, 0.1), cell(0.9, 0.1), cell(0.1, 0.9)]);
+        indices.push([base, base + 1, base + 2]);
+    }
+    (mesh.positions, mesh.normals, mesh.uvs, mesh.indices) = (positions, Some(normals), Some(uvs), indices);
+    mesh
+}
+
+#[test]
+fn terminator_offset_lets_a_coarse_smooth_sphere_see_its_open_hemisphere() {
+    // A smooth sphere is convex: its AO is 1 everywhere. Its 80-triangle approximation, shaded
+    // with the sphere's normals, sends part of each hemisphere about the smooth normal below the
+    // facet's plane, into the solid: without the offset those rays are occluded (AO well below
+    // 1 away from the triangle centres); lifted toward the smooth surface they escape over the
+    // facet's edge, as they would from the sphere.
+    let sphere = coarse_smooth_sphere();
+    let mean = |cutoff: f32| {
+        let s = AoSettings { terminator_offset: cutoff, ..settings(256, 10.0) };
+        let ao = bake_ao_map(&sphere, &[], 128, 128, &s, &|_| {}).unwrap();
+        let v = baked_values(&ao);
+        v.iter().sum::<f32>() as f64 / v.len() as f64
+    };
+    let (off, on) = (mean(0.0), mean(kiln_bake::ao::DEFAULT_TERMINATOR_OFFSET));
+    eprintln!("coarse sphere: mean AO {off:.4} without the offset, {on:.4} with it");
+    assert!(off < 0.997, "the facets darken the smooth shading without the offset: {off}");
+    assert!(1.0 - on < 0.1 * (1.0 - off), "the offset recovers nearly all of it: {on} vs {off}");
 }

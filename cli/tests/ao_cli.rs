@@ -116,3 +116,41 @@ fn bad_inputs_exit_2_with_one_line_and_no_output() {
         assert!(!out_png.exists());
     }
 }
+
+#[test]
+fn ao_from_a_high_mesh_reports_its_misses_and_matches_the_self_bake_of_a_mesh_on_itself() {
+    // `--high` with the mesh itself as the high: every normal-bake ray finds the surface it left,
+    // so the AO is the mesh's own (up to the hit points' rounding), no texel is missed, and the
+    // report names the high mesh. `--per-vertex --high` is refused (exit 2).
+    let low = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/coarse/spot_r10_smooth_low.glb");
+    let dir = tmp_dir("high");
+    let (own, high, r) = (dir.join("own.png"), dir.join("high.png"), dir.join("r.json"));
+    let common = ["--resolution", "128", "--samples", "64", "--max-distance", "0.5"];
+    ao_on_two_threads(&low, &own, &common);
+    let mut extra = common.to_vec();
+    extra.extend(["--high", low.to_str().unwrap(), "--report", r.to_str().unwrap()]);
+    ao_on_two_threads(&low, &high, &extra);
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&r).unwrap()).unwrap();
+    assert_eq!(report["missed_texels"].as_u64(), Some(0));
+    assert!(report["high"].as_str().unwrap().ends_with("spot_r10_smooth_low.glb"));
+    let read = |p: &Path| kiln_bake::io::image::read_image(p, kiln_bake::ColorSpace::Linear).unwrap().0;
+    let (a, b) = (read(&own), read(&high));
+    let mean_diff =
+        a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / a.data.len() as f64;
+    assert!(mean_diff < 0.005, "mean |own - from high| {mean_diff}");
+    let glb = dir.join("v.glb");
+    let out = kiln(
+        &[
+            "ao",
+            low.to_str().unwrap(),
+            "-o",
+            glb.to_str().unwrap(),
+            "--per-vertex",
+            "--high",
+            low.to_str().unwrap(),
+        ],
+        "1",
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!glb.exists());
+}

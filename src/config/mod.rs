@@ -15,7 +15,7 @@ pub mod schema;
 use crate::error::Error;
 use kiln_bake::mip::MipOptions;
 use resolved::*;
-use schema::{Layer, MeshFormat, Quality, Role, TextureFormat, SCHEMA_VERSION};
+use schema::{AoSource, Layer, MeshFormat, Quality, Role, TextureFormat, SCHEMA_VERSION};
 use std::path::{Component, Path, PathBuf};
 
 /// The suffix that marks an asset config.
@@ -366,10 +366,24 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, Error> {
         quality: quality.unwrap_or(Quality::Normal),
         mips: mips_of(global_mips, mips, normal),
     };
+    let ao_from = |l: &schema::AoLayer| {
+        let default = if inputs.high.is_some() { AoSource::High } else { AoSource::Low };
+        match l.from.unwrap_or(default) {
+            AoSource::High if inputs.high.is_none() => Err(missing(
+                file,
+                "inputs.high",
+                " (`maps.ao.from = \"high\"` traces AO from the high-poly mesh)",
+            )),
+            from => Ok(from),
+        }
+    };
+    let ao_source = m.ao.as_ref().filter(|l| l.enabled != Some(false)).map(ao_from).transpose()?;
     let ao = m.ao.filter(|l| l.enabled != Some(false)).map(|l| AoMap {
         resolution: l.resolution.unwrap_or(map_res),
         samples: l.samples.unwrap_or(256),
         noise_threshold: l.noise_threshold.unwrap_or(kiln_bake::ao::DEFAULT_NOISE_THRESHOLD),
+        terminator_offset: l.terminator_offset.unwrap_or(kiln_bake::ao::DEFAULT_TERMINATOR_OFFSET),
+        from: ao_source.unwrap_or_default(),
         max_distance: l.max_distance,
         dilate: l.dilate.unwrap_or(DEFAULT_DILATE),
         encode: encode(l.format, l.quality, l.mips.as_ref(), TextureFormat::Bc4, false),
@@ -561,6 +575,24 @@ mod tests {
     fn schema_version_is_required_and_checked() {
         assert!(err("name = 'x'\n").contains("missing `schema = 1`"));
         assert!(err("schema = 2\n").starts_with("a.bake.toml:1:10: `schema`: invalid value 2"));
+    }
+
+    #[test]
+    fn ao_is_traced_from_the_high_mesh_when_there_is_one() {
+        let resolve_text = |text: &str| {
+            resolve(parse_layer(Path::new("a.bake.toml"), text).unwrap(), Path::new("a.bake.toml"))
+        };
+        let base = "schema = 1\n[inputs]\nlow = 'l.obj'\n";
+        let from = |text: &str| resolve_text(text).unwrap().maps.ao.unwrap().from;
+        assert_eq!(from(&format!("{base}high = 'h.glb'\n[maps.ao]\n")), AoSource::High);
+        assert_eq!(from(&format!("{base}high = 'h.glb'\n[maps.ao]\nfrom = 'low'\n")), AoSource::Low);
+        assert_eq!(from(&format!("{base}[maps.ao]\n")), AoSource::Low);
+        let Err(Error::Input(m)) = resolve_text(&format!("{base}[maps.ao]\nfrom = 'high'\n")) else {
+            panic!("`from = 'high'` without inputs.high must be refused")
+        };
+        assert!(m.contains("missing `inputs.high`") && m.contains("maps.ao.from"), "{m}");
+        let m = err("schema = 1\n[maps.ao]\nterminator_offset = 2.0\n");
+        assert!(m.contains("`maps.ao.terminator_offset`: invalid value"), "{m}");
     }
 
     #[test]

@@ -83,6 +83,10 @@ pub struct AoMap {
     pub samples: u32,
     /// Adaptive sampling's threshold (0 = off).
     pub noise_threshold: f32,
+    /// Shadow-terminator offset's cutoff (0 = off).
+    pub terminator_offset: f32,
+    /// Traced from the high mesh or the low one.
+    pub from: kiln_bake::ao::AoSource,
     /// Occlusion distance (None: the baker's default from the bounds).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_distance: Option<f32>,

@@ -11,6 +11,7 @@
 //! values of an enum key are the library's own enums (the ones the CLI's flags parse too), so
 //! each setting's spellings are written once.
 
+pub use kiln_bake::ao::AoSource;
 pub use kiln_bake::bc::Quality;
 pub use kiln_bake::mip::{AlphaMode, MipFilter, MipOptions, WrapMode};
 pub use kiln_bake::normal::{HitSelection, RayNormals};
@@ -120,6 +121,13 @@ pub struct AoLayer {
     /// default: the baker's).
     #[serde(deserialize_with = "noise_threshold", default)]
     pub noise_threshold: Option<f32>,
+    /// Shadow-terminator offset: the cutoff below which grazing rays of smooth-shaded triangles
+    /// start from the smooth surface (0 = off; default: Cycles' 0.1).
+    #[serde(deserialize_with = "terminator_offset", default)]
+    pub terminator_offset: Option<f32>,
+    /// Trace from the high mesh (at the points the normal-bake rays find) or from the low mesh
+    /// alone (default: `high` when `inputs.high` is given).
+    pub from: Option<AoSource>,
     /// Texels of dilation into the padding.
     #[serde(deserialize_with = "padding", default)]
     pub dilate: Option<u32>,
@@ -434,6 +442,10 @@ fn samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
 
 fn noise_threshold<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
     checked(d, |v: &f32| v.is_finite() && (0.0..1.0).contains(v), "0 (off) or an RMS error below 1")
+}
+
+fn terminator_offset<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    checked(d, |v: &f32| (0.0..=1.0).contains(v), "0 (off) to 1")
 }
 
 fn samples_per_texel<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {

@@ -5,10 +5,11 @@
 use super::{check_resolution, extension, Meter};
 use crate::error::Error;
 use crate::memory;
-use kiln_bake::ao::{bake_ao_map, bake_ao_vertices, AoSettings};
+use kiln_bake::ao::{bake_ao_map, bake_ao_map_from_high, bake_ao_vertices, AoSettings};
 use kiln_bake::io::gltf::MeshExtras;
 use kiln_bake::io::image::{write_image, BitDepth};
 use kiln_bake::io::mesh::{read_mesh, write_mesh};
+use kiln_bake::normal::NormalBakeOptions;
 use kiln_bake::weld::{survey, Topology};
 use kiln_bake::Mesh;
 use std::path::PathBuf;
@@ -29,10 +30,15 @@ pub struct Request {
     pub samples: u32,
     /// Adaptive sampling's threshold (0 = off).
     pub noise_threshold: f32,
+    /// Shadow-terminator offset's cutoff (0 = off).
+    pub terminator_offset: f32,
     /// AO distance in world units (None: the baker's default from the bounds).
     pub max_distance: Option<f32>,
     /// Meshes that cast occlusion but are not baked.
     pub occluders: Vec<PathBuf>,
+    /// Trace AO from this high-poly mesh, at the points the normal baker's rays (default
+    /// window) find, instead of from the mesh itself.
+    pub high: Option<PathBuf>,
     /// Dilation in texels.
     pub dilate: u32,
     /// Bake per vertex into COLOR_0 instead of a texture.
@@ -56,10 +62,17 @@ pub struct Report {
     pub samples: u32,
     /// Adaptive sampling's threshold (0 = off).
     pub noise_threshold: f32,
+    /// Shadow-terminator offset's cutoff (0 = off).
+    pub terminator_offset: f32,
     /// AO distance used, world units.
     pub max_distance: f32,
     /// The occluder files.
     pub occluders: Vec<String>,
+    /// The high-poly mesh AO was traced from, when given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub high: Option<String>,
+    /// Texels whose ray found no high surface (filled by dilation; 0 without a high mesh).
+    pub missed_texels: u64,
     /// Triangles of the mesh and the occluders.
     pub triangles: u64,
     /// Texels baked (0 per vertex).
@@ -101,6 +114,7 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
         max_distance: req.max_distance,
         dilate: req.dilate,
         noise_threshold: req.noise_threshold,
+        terminator_offset: req.terminator_offset,
     };
     if let Some((flag, what)) = settings.problem() {
         return Err(Error::Input(format!("{flag}: {what}")));
@@ -118,6 +132,12 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
     if !req.per_vertex && mesh.uvs.is_none() {
         return Err(Error::file(&req.mesh, "mesh has no UVs: run `kiln atlas` first, or use --per-vertex"));
     }
+    if req.per_vertex && req.high.is_some() {
+        return Err(Error::Input(
+            "--high: AO from the high mesh is baked into a texture, not --per-vertex".into(),
+        ));
+    }
+    let high = req.high.as_ref().map(|p| read_mesh(p)).transpose()?;
     let occluders: Vec<Mesh> = req.occluders.iter().map(|p| read_mesh(p)).collect::<Result<_, _>>()?;
     let occluder_refs: Vec<&Mesh> = occluders.iter().collect();
     let mut report = Report {
@@ -127,8 +147,11 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
         resolution: None,
         samples: req.samples,
         noise_threshold: req.noise_threshold,
+        terminator_offset: req.terminator_offset,
         max_distance: 0.0,
         occluders: req.occluders.iter().map(|p| p.display().to_string()).collect(),
+        high: req.high.as_ref().map(|p| p.display().to_string()),
+        missed_texels: 0,
         triangles: (mesh.indices.len() + occluders.iter().map(|m| m.indices.len()).sum::<usize>()) as u64,
         texels: 0,
         rays: 0,
@@ -162,10 +185,21 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
         check_resolution(req.resolution)?;
         let res = req.resolution;
         let bits = if ext == "exr" { 32 } else { req.bits as u32 };
-        let need = memory::ao_map(&mesh, &occluders, res, res, bits);
+        let need = match &high {
+            Some(h) => memory::ao_map(h, &occluders, res, res, bits),
+            None => memory::ao_map(&mesh, &occluders, res, res, bits),
+        };
         memory::check(&req.mesh, &format!("a {res}x{res} AO bake"), need, req.max_memory)?;
         meter.begin(res as u64 * res as u64);
-        let ao = bake_ao_map(&mesh, &occluder_refs, res, res, &settings, &|n| meter.add(n));
+        let ao = match &high {
+            Some(h) => {
+                let projection = NormalBakeOptions { width: res, height: res, ..Default::default() };
+                bake_ao_map_from_high(&mesh, h, None, &occluder_refs, &projection, &settings, &|n| {
+                    meter.add(n)
+                })
+            }
+            None => bake_ao_map(&mesh, &occluder_refs, res, res, &settings, &|n| meter.add(n)),
+        };
         meter.end();
         let ao = ao.map_err(|e| Error::file(&req.mesh, e))?;
         let depth = if req.bits == 8 { BitDepth::Eight } else { BitDepth::Sixteen };
@@ -179,6 +213,7 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
         report.resolution = Some(res);
         report.max_distance = ao.max_distance;
         report.texels = ao.texels;
+        report.missed_texels = ao.missed;
         report.rays = ao.rays;
         report.dilate_seconds = ao.timings.dilate_seconds;
         report.mean_ao = sum / n.max(1) as f64;

@@ -271,14 +271,15 @@ pub(super) fn occluded<L: Lanes>(
     }
 }
 
-/// Rays per bundle of [`occluded_bundle`]: rays that share an origin, traced one after another.
+/// Rays per bundle of [`occluded_bundle`]: rays traced one after another with their setup shared.
 pub(super) const BUNDLE: usize = 8;
 
-/// Any-hit for up to [`BUNDLE`] rays from one finite `origin`: the bit mask of the first `count`
-/// rays (unit directions `dirs`, structure-of-arrays) that hit a triangle other than `skip` at
-/// `t < tmax`. Each ray gets exactly the answer of [`occluded`] on it alone (`lanes` makes the
-/// kernel for a prepared ray); what only depends on the bundle (the inverse directions, computed
-/// lane-wise, and the stack) is set up once.
+/// Any-hit for up to [`BUNDLE`] rays: the bit mask of the first `count` rays (ray `j` from
+/// `origins[..][j]` along unit `dirs[..][j]`, both structure-of-arrays) that hit a triangle other
+/// than `skips[j]` at `t < tmax`. Each ray gets exactly the answer of [`occluded`] on it alone
+/// (`lanes` makes the kernel for a prepared ray); a ray with a non-finite origin or direction hits
+/// nothing. What only depends on the bundle (the inverse directions, computed lane-wise, and the
+/// stack) is set up once.
 ///
 /// `stack` must hold `bvh.stack_capacity` entries. (The caller makes it, with [`with_stack`]
 /// called from its own body: a closure is compiled with the target features of the function it
@@ -287,11 +288,11 @@ pub(super) const BUNDLE: usize = 8;
 #[allow(clippy::too_many_arguments)] // the ray bundle, its query and the kernel: all used per ray
 pub(super) fn occluded_bundle<L: Lanes>(
     bvh: &WideBvh,
-    origin: Vec3,
+    origins: &[[f32; BUNDLE]; 3],
     dirs: &[[f32; BUNDLE]; 3],
+    skips: &[u32; BUNDLE],
     count: usize,
     tmax: f32,
-    skip: u32,
     lanes: impl Fn(RayPre) -> L,
     stack: &mut [MaybeUninit<Entry>],
 ) -> u32 {
@@ -299,11 +300,12 @@ pub(super) fn occluded_bundle<L: Lanes>(
     let mut hits = 0;
     for j in 0..count.min(BUNDLE) {
         let d = [dirs[0][j], dirs[1][j], dirs[2][j]];
-        if !d.iter().all(|c| c.is_finite()) {
+        let o = [origins[0][j], origins[1][j], origins[2][j]];
+        if !d.iter().chain(&o).all(|c| c.is_finite()) {
             continue;
         }
-        let ray = RayPre::with_inverse(origin.to_array(), d, [inv[0][j], inv[1][j], inv[2][j]]);
-        hits |= (occluded(bvh, &lanes(ray), tmax, skip, stack) as u32) << j;
+        let ray = RayPre::with_inverse(o, d, [inv[0][j], inv[1][j], inv[2][j]]);
+        hits |= (occluded(bvh, &lanes(ray), tmax, skips[j], stack) as u32) << j;
     }
     hits
 }

@@ -206,16 +206,29 @@ impl Scene {
         max_distance: f32,
         skip: u32,
     ) -> u32 {
+        let origins = [[origin.x; BUNDLE], [origin.y; BUNDLE], [origin.z; BUNDLE]];
+        self.occluded_rays(&origins, dirs, &[skip; BUNDLE], count, max_distance)
+    }
+
+    /// [`Scene::occluded_bundle`] for rays with origins of their own: ray `j` leaves
+    /// `origins[..][j]` along `dirs[..][j]` (both structure-of-arrays) and ignores triangle
+    /// `skips[j]` (`u32::MAX`: none). The same answers as one [`Scene::occluded`] call per ray.
+    #[inline]
+    pub fn occluded_rays(
+        &self,
+        origins: &[[f32; BUNDLE]; 3],
+        dirs: &[[f32; BUNDLE]; 3],
+        skips: &[u32; BUNDLE],
+        count: usize,
+        max_distance: f32,
+    ) -> u32 {
         let Some(bvh) = &self.bvh else { return 0 };
-        if !origin.is_finite() {
-            return 0;
-        }
         #[cfg(target_arch = "x86_64")]
         if let Some(v3) = self.wide {
-            return kernel::avx2::occluded_bundle(v3, bvh, origin, dirs, count, max_distance, skip);
+            return kernel::avx2::occluded_bundle(v3, bvh, origins, dirs, skips, count, max_distance);
         }
         kernel::with_stack(bvh.stack_capacity, |s| {
-            kernel::occluded_bundle(bvh, origin, dirs, count, max_distance, skip, Portable, s)
+            kernel::occluded_bundle(bvh, origins, dirs, skips, count, max_distance, Portable, s)
         })
     }
 

@@ -441,6 +441,48 @@ fn bundles_match_single_queries_on_both_kernels() {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
+fn rays_with_their_own_origins_and_skips_match_single_queries() {
+    // `occluded_rays` (per-lane origins and skipped triangles, as the terminator offset traces
+    // them) on both kernels against one `occluded` call per ray.
+    let mut rng = Rng(0x0004_1977);
+    let (a, b, _) = soup_scenes(&mut rng, 300);
+    let (mut hit, mut missed) = (0, 0);
+    for k in 0..200 {
+        let (mut origins, mut dirs, mut skips) =
+            ([[0.0f32; BUNDLE]; 3], [[0.0f32; BUNDLE]; 3], [u32::MAX; BUNDLE]);
+        for j in 0..BUNDLE {
+            let (o, d) = (rng.point(-1.5, 1.5), rng.dir());
+            let o = if (k + j) % 13 == 0 { Vec3::new(f32::NAN, 0.0, 0.0) } else { o };
+            for axis in 0..3 {
+                origins[axis][j] = o[axis];
+                dirs[axis][j] = d[axis];
+            }
+            if (k + j) % 3 == 0 {
+                skips[j] = (rng.next() * 300.0) as u32;
+            }
+        }
+        let count = if k % 7 == 0 { k % BUNDLE } else { BUNDLE };
+        for s in [&a, &b] {
+            let mask = s.occluded_rays(&origins, &dirs, &skips, count, 1.5);
+            assert_eq!(mask >> count, 0, "lanes beyond count stay clear");
+            for j in 0..count {
+                let o = Vec3::new(origins[0][j], origins[1][j], origins[2][j]);
+                let d = Vec3::new(dirs[0][j], dirs[1][j], dirs[2][j]);
+                let want = o.is_finite() && s.occluded(o, d, 1.5, skips[j]);
+                assert_eq!(mask >> j & 1 != 0, want, "ray {k} lane {j}");
+                if want {
+                    hit += 1
+                } else {
+                    missed += 1
+                }
+            }
+        }
+    }
+    assert!(hit > 100 && missed > 100, "{hit} {missed}");
+}
+
+#[test]
 fn build_quality_follows_rays_per_triangle() {
     let k = BuildQuality::FAST_BELOW_RAYS_PER_TRIANGLE;
     // bumpyplane_high at 512², 1 spp: 2 rays per triangle.

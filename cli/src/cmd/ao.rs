@@ -28,6 +28,11 @@ pub struct Args {
     /// `0` traces `--samples` rays everywhere.
     #[arg(long, default_value_t = kiln_bake::ao::DEFAULT_NOISE_THRESHOLD)]
     pub noise_threshold: f32,
+    /// Shadow-terminator offset (Cycles' Geometry Offset): on smooth-shaded triangles, rays
+    /// leaving at grazing angles (cosine to the normal below about this) start from the smooth
+    /// surface the vertex normals describe instead of the flat facet; `0` turns it off.
+    #[arg(long, default_value_t = kiln_bake::ao::DEFAULT_TERMINATOR_OFFSET)]
+    pub terminator_offset: f32,
     /// AO distance in world units: farther hits do not occlude (default: a quarter of the mesh's
     /// bounding-box diagonal).
     #[arg(long)]
@@ -35,6 +40,11 @@ pub struct Args {
     /// More meshes that cast occlusion but are not baked.
     #[arg(long, num_args = 1..)]
     pub occluders: Vec<PathBuf>,
+    /// Trace AO from this high-poly mesh: per texel at the point the normal baker's ray (default
+    /// window, 2.5% of the diagonal each way) finds, about the high mesh's normal, against the
+    /// high mesh and the occluders.
+    #[arg(long, value_name = "MESH")]
+    pub high: Option<PathBuf>,
     /// Texels of dilation around the charts.
     #[arg(long, default_value_t = 8)]
     pub dilate: u32,
@@ -58,8 +68,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         bits: args.bits,
         samples: args.samples,
         noise_threshold: args.noise_threshold,
+        terminator_offset: args.terminator_offset,
         max_distance: args.max_distance,
         occluders: args.occluders.clone(),
+        high: args.high.clone(),
         dilate: args.dilate,
         per_vertex: args.per_vertex,
         max_memory: args.memory.limit()?,

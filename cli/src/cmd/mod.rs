@@ -38,9 +38,10 @@ mod tests {
     /// subcommand's flag with `-` → `_` (`max_front` ↔ `--max-front`).
     #[test]
     fn table_keys_are_the_flags_of_their_subcommand() {
-        // Keys that are not a flag there: switches of the config itself, and the encoding of a map
-        // (`kiln compress`'s flags, checked below).
-        let config_only = ["enabled", "use_existing_uvs", "format", "quality", "mips"];
+        // Keys that are not a flag there: switches of the config itself, the encoding of a map
+        // (`kiln compress`'s flags, checked below), and `maps.ao.from` (on the command line the
+        // high mesh is given by `kiln ao --high <mesh>`, in a config by `inputs.high`).
+        let config_only = ["enabled", "use_existing_uvs", "format", "quality", "mips", "from"];
         let cases = [
             ("[atlas] / kiln atlas", keys::<AtlasLayer>(), flags::<super::atlas::Args>()),
             ("[maps.ao] / kiln ao", keys::<AoLayer>(), flags::<super::ao::Args>()),

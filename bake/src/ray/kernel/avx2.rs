@@ -6,7 +6,6 @@
 
 use super::{Best, Lanes, Node, Packet, RayPre, WideBvh, BUNDLE, PACKET, WIDTH};
 use crate::simd::{with_x86_64_v3, X86_64V3};
-use glam::Vec3;
 use std::arch::x86_64::*;
 
 /// `super::occluded` on the AVX2 lanes, compiled for x86-64-v3.
@@ -27,32 +26,32 @@ pub(in crate::ray) fn occluded(v3: X86_64V3, bvh: &WideBvh, ray: RayPre, tmax: f
 pub(in crate::ray) fn occluded_bundle(
     v3: X86_64V3,
     bvh: &WideBvh,
-    origin: Vec3,
+    origins: &[[f32; BUNDLE]; 3],
     dirs: &[[f32; BUNDLE]; 3],
+    skips: &[u32; BUNDLE],
     count: usize,
     tmax: f32,
-    skip: u32,
 ) -> u32 {
     with_x86_64_v3! {
         #[allow(clippy::too_many_arguments)]
         unsafe fn run(
             v3: X86_64V3,
             bvh: &WideBvh,
-            origin: Vec3,
+            origins: &[[f32; BUNDLE]; 3],
             dirs: &[[f32; BUNDLE]; 3],
+            skips: &[u32; BUNDLE],
             count: usize,
             tmax: f32,
-            skip: u32,
         ) -> u32 {
             // The closures are written here so that they are compiled with this function's
             // features.
             super::with_stack(bvh.stack_capacity, |s| {
-                super::occluded_bundle(bvh, origin, dirs, count, tmax, skip, |r| Avx2::new(v3, r), s)
+                super::occluded_bundle(bvh, origins, dirs, skips, count, tmax, |r| Avx2::new(v3, r), s)
             })
         }
     }
     // SAFETY: the token proves the CPU has x86-64-v3.
-    unsafe { run(v3, bvh, origin, dirs, count, tmax, skip) }
+    unsafe { run(v3, bvh, origins, dirs, skips, count, tmax) }
 }
 
 /// `super::closest` on the AVX2 lanes (through `super::closest_inline`), compiled for

@@ -1,0 +1,97 @@
+//! kiln's AO on coarse low-poly meshes against Cycles (`fixtures/coarse/`, made by
+//! `refgen/blender/coarse_lows.py`): decimated fixture meshes (~300–1,400 triangles, smooth and
+//! flat shaded, Smart UV Project), 256², AO distance 0.2 × the diagonal. kiln at 256 samples
+//! against Cycles at 1024, over Cycles' raster mask: RMSE ≤ 0.02 and |mean bias| ≤ 0.005 with
+//! the shadow-terminator offset at Cycles' default. These data are committed, so nothing skips.
+
+use kiln_bake::ao::{bake_ao_map, AoSettings, DEFAULT_TERMINATOR_OFFSET};
+use kiln_bake::io::image::read_image;
+use kiln_bake::io::mesh::read_mesh;
+use kiln_bake::{ColorSpace, Image};
+use std::path::PathBuf;
+
+fn coarse_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/coarse")
+}
+
+fn index() -> serde_json::Value {
+    let text = std::fs::read_to_string(coarse_dir().join("index.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn read(name: &str) -> Image {
+    read_image(&coarse_dir().join(name), ColorSpace::Linear).unwrap().0
+}
+
+/// RMSE and mean signed difference (kiln − reference) of `ao` over `mask`.
+fn compare(ao: &Image, reference: &Image, mask: &Image) -> (f64, f64) {
+    let (mut se, mut sd, mut n) = (0.0f64, 0.0f64, 0usize);
+    for i in 0..(mask.width * mask.height) as usize {
+        if mask.data[i * mask.channels as usize] < 0.5 {
+            continue;
+        }
+        let d =
+            ao.data[i * ao.channels as usize] as f64 - reference.data[i * reference.channels as usize] as f64;
+        se += d * d;
+        sd += d;
+        n += 1;
+    }
+    ((se / n as f64).sqrt(), sd / n as f64)
+}
+
+/// kiln's 256-sample AO of `case`'s low mesh alone, with terminator offset `cutoff`, against
+/// Cycles' `reference` bake: (RMSE, bias).
+fn low_ao(case: &str, cutoff: f32, reference: &str) -> (f64, f64) {
+    let facts = &index()["cases"][case];
+    let distance = facts["ao_distance"].as_f64().unwrap() as f32;
+    let mesh = read_mesh(&coarse_dir().join(format!("{case}_low.glb"))).unwrap();
+    let settings = AoSettings {
+        samples: 256,
+        max_distance: Some(distance),
+        dilate: 0,
+        noise_threshold: 0.0,
+        terminator_offset: cutoff,
+    };
+    let ao = bake_ao_map(&mesh, &[], 256, 256, &settings, &|_| {}).unwrap();
+    compare(&ao.image, &read(&format!("{case}_{reference}.png")), &read(&format!("{case}_mask_raster.png")))
+}
+
+fn cases() -> Vec<String> {
+    index()["cases"].as_object().unwrap().keys().cloned().collect()
+}
+
+#[test]
+fn coarse_low_ao_matches_cycles_with_the_terminator_offset() {
+    let mut failures = Vec::new();
+    for case in cases() {
+        let (rmse, bias) = low_ao(&case, DEFAULT_TERMINATOR_OFFSET, "ao_1024spp");
+        let (cycles_rmse, cycles_bias) = compare(
+            &read(&format!("{case}_ao_256spp.png")),
+            &read(&format!("{case}_ao_1024spp.png")),
+            &read(&format!("{case}_mask_raster.png")),
+        );
+        eprintln!(
+            "{case}: kiln 256 vs Cycles 1024: RMSE {rmse:.4}, bias {bias:+.4}; Cycles 256 vs 1024: RMSE {cycles_rmse:.4}, bias {cycles_bias:+.4}"
+        );
+        if rmse > 0.02 || bias.abs() > 0.005 {
+            failures.push(format!("{case}: RMSE {rmse:.4}, bias {bias:+.4}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+#[test]
+fn without_the_terminator_offset_smooth_coarse_lows_bake_darker() {
+    // What the offset is for: on a smooth-shaded coarse low, tracing every ray from the flat
+    // facet darkens the map against Cycles; a flat-shaded low is not affected.
+    for case in cases() {
+        let (_, on) = low_ao(&case, DEFAULT_TERMINATOR_OFFSET, "ao_1024spp");
+        let (_, off) = low_ao(&case, 0.0, "ao_1024spp");
+        eprintln!("{case}: bias with offset {on:+.4}, without {off:+.4}");
+        if case.ends_with("_flat") {
+            assert_eq!(on, off, "{case}: flat triangles are never lifted");
+        } else {
+            assert!(off < on - 0.003, "{case}: {off} vs {on}");
+        }
+    }
+}
