@@ -118,6 +118,23 @@ pub fn ao_map(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32, bits: u3
         + encoded(texels, (bits as u64 / 8).max(1))
 }
 
+/// Peak memory of `kiln ao --high`: the meshes, the baker's buffers and the encoded output.
+pub fn ao_map_from_high(
+    low: &Mesh,
+    high: &Mesh,
+    occluders: &[Mesh],
+    width: u32,
+    height: u32,
+    bits: u32,
+) -> u64 {
+    let texels = width as u64 * height as u64;
+    PROCESS_BASE
+        + meshes(low, occluders)
+        + high.heap_bytes()
+        + kiln_bake::ao::peak_bytes_from_high(low, high, occluders, width, height)
+        + encoded(texels, (bits as u64 / 8).max(1))
+}
+
 /// Peak memory of `kiln ao --per-vertex`: the meshes, the baker's buffers and the written glb
 /// (the mesh and its colours, ×2 for the encoder's buffers).
 pub fn ao_vertices(mesh: &Mesh, occluders: &[Mesh]) -> u64 {
@@ -179,7 +196,12 @@ pub fn asset(config: &crate::config::resolved::AssetConfig, inputs: &AssetInputs
     }
     if let Some(ao) = &config.maps.ao {
         let (r, texels) = (ao.resolution, ao.resolution as u64 * ao.resolution as u64);
-        stages.push(kiln_bake::ao::peak_bytes(inputs.low, inputs.occluders, r, r));
+        stages.push(match (ao.from, inputs.high) {
+            (kiln_bake::ao::AoSource::High, Some(high)) => {
+                kiln_bake::ao::peak_bytes_from_high(inputs.low, high, inputs.occluders, r, r)
+            }
+            _ => kiln_bake::ao::peak_bytes(inputs.low, inputs.occluders, r, r),
+        });
         stages.push(kiln_bake::mip::peak_bytes(r, r));
         outputs += kept(texels);
     }

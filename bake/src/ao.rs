@@ -226,6 +226,18 @@ pub fn peak_bytes(mesh: &Mesh, occluders: &[Mesh], width: u32, height: u32) -> u
         + crate::raster::peak_bytes(mesh.indices.len() as u64, width, height, 1)
 }
 
+/// Bytes an AO map bake of `low` from `high` ([`bake_ao_map_from_high`]) at `width × height`
+/// holds at its peak beyond the meshes: the normal baker's ray scene over the high mesh and the
+/// AO scene over the high mesh and the occluders, per texel the high hit (24 B), the tile results
+/// (12), the f32 map (4), the baked and covered masks (2) and the dilation seeds with their copy
+/// (8), and the rasterizer of the low mesh.
+pub fn peak_bytes_from_high(low: &Mesh, high: &Mesh, occluders: &[Mesh], width: u32, height: u32) -> u64 {
+    let texels = width as u64 * height as u64;
+    (high.indices.len() as u64 + scene_triangles(high, occluders)) * crate::ray::PEAK_BYTES_PER_TRIANGLE
+        + texels * (24 + 12 + 4 + 2 + 8)
+        + crate::raster::peak_bytes(low.indices.len() as u64, width, height, 1)
+}
+
 /// Bytes a per-vertex AO bake ([`bake_ao_vertices`]) holds at its peak beyond the meshes: the
 /// ray scene, and per vertex the smooth normal (12 B), the AO value (4) and its colour (16).
 pub fn peak_bytes_per_vertex(mesh: &Mesh, occluders: &[Mesh]) -> u64 {

@@ -186,7 +186,7 @@ pub fn run(req: &Request, meter: &dyn Meter) -> Result<Report, Error> {
         let res = req.resolution;
         let bits = if ext == "exr" { 32 } else { req.bits as u32 };
         let need = match &high {
-            Some(h) => memory::ao_map(h, &occluders, res, res, bits),
+            Some(h) => memory::ao_map_from_high(&mesh, h, &occluders, res, res, bits),
             None => memory::ao_map(&mesh, &occluders, res, res, bits),
         };
         memory::check(&req.mesh, &format!("a {res}x{res} AO bake"), need, req.max_memory)?;
