@@ -126,6 +126,18 @@ impl Default for AoSettings {
 }
 
 impl AoSettings {
+    /// `samples` rays at every texel (no adaptive stop) within `max_distance`, no dilation, and
+    /// Cycles' terminator offset: the settings of a comparison with a reference bake.
+    pub fn fixed(samples: u32, max_distance: f32) -> Self {
+        AoSettings {
+            samples,
+            max_distance: Some(max_distance),
+            dilate: 0,
+            noise_threshold: 0.0,
+            ..Self::default()
+        }
+    }
+
     /// The AO distance used for `mesh`.
     pub fn distance_for(&self, mesh: &Mesh) -> f32 {
         self.max_distance.unwrap_or_else(|| DEFAULT_DISTANCE_FRACTION * mesh.bounds().diagonal())
@@ -267,12 +279,7 @@ pub fn bake_ao_map(
     let bvh_seconds = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let sampling = Sampling {
-        samples: settings.samples,
-        threshold: settings.noise_threshold,
-        distance,
-        terminator: Terminator::new(mesh, settings.terminator_offset),
-    };
+    let sampling = Sampling::new(settings, distance, mesh);
     let tiles: Vec<Vec<(u32, f32, u32)>> = (0..raster.tile_count())
         .into_par_iter()
         .map(|i| {
@@ -285,29 +292,45 @@ pub fn bake_ao_map(
         .collect();
     let trace_seconds = t1.elapsed().as_secs_f64();
 
-    let t2 = Instant::now();
+    let mut map = assemble(width, height, tiles.into_iter().flatten(), settings.dilate, distance);
+    map.skipped_triangles = raster.skipped_triangles();
+    map.timings.bvh_seconds = bvh_seconds;
+    map.timings.trace_seconds = trace_seconds;
+    Ok(map)
+}
+
+/// The AO map of `width × height` texels holding the traced `(texel, AO, rays)` values, dilated
+/// by `dilate` texels; its dilation time set, the other timings and counts left at zero.
+fn assemble(
+    width: u32,
+    height: u32,
+    traced: impl IntoIterator<Item = (u32, f32, u32)>,
+    dilate_texels: u32,
+    distance: f32,
+) -> AoMap {
+    let t = Instant::now();
     let mut image = Image::new(width, height, 1, ColorSpace::Linear, 1.0);
     let mut baked = vec![false; (width * height) as usize];
     let (mut texels, mut rays) = (0u64, 0u64);
-    for (i, v, n) in tiles.into_iter().flatten() {
+    for (i, v, n) in traced {
         image.data[i as usize] = v;
         baked[i as usize] = true;
         texels += 1;
         rays += n as u64;
     }
     let mut covered = baked.clone();
-    dilate(&mut image, &mut covered, settings.dilate);
-    let dilate_seconds = t2.elapsed().as_secs_f64();
-    Ok(AoMap {
+    dilate(&mut image, &mut covered, dilate_texels);
+    let dilate_seconds = t.elapsed().as_secs_f64();
+    AoMap {
         image,
         baked,
         texels,
         missed: 0,
         rays,
         max_distance: distance,
-        skipped_triangles: raster.skipped_triangles(),
-        timings: AoTimings { bvh_seconds, trace_seconds, dilate_seconds },
-    })
+        skipped_triangles: 0,
+        timings: AoTimings { bvh_seconds: 0.0, trace_seconds: 0.0, dilate_seconds },
+    }
 }
 
 /// Bakes the AO map of `low` from the high mesh: per low texel centre, the high surface point
@@ -337,12 +360,7 @@ pub fn bake_ao_map_from_high(
     let bvh_seconds = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let sampling = Sampling {
-        samples: settings.samples,
-        threshold: settings.noise_threshold,
-        distance,
-        terminator: Terminator::new(high, settings.terminator_offset),
-    };
+    let sampling = Sampling::new(settings, distance, high);
     // Without normals the high is shaded flat, as the rasterizer shades a low without them.
     let high_normals = high.normals.as_deref();
     let chunk = 4096;
@@ -364,30 +382,11 @@ pub fn bake_ao_map_from_high(
         .collect();
     let trace_seconds = t1.elapsed().as_secs_f64();
 
-    let t2 = Instant::now();
-    let mut image = Image::new(width, height, 1, ColorSpace::Linear, 1.0);
-    let mut baked = vec![false; (width * height) as usize];
-    let (mut texels, mut rays) = (0u64, 0u64);
-    for (i, v, n) in results {
-        image.data[i as usize] = v;
-        baked[i as usize] = true;
-        texels += 1;
-        rays += n as u64;
-    }
-    let missed = hits.iter().filter(|h| h.triangle == u32::MAX).count() as u64;
-    let mut covered = baked.clone();
-    dilate(&mut image, &mut covered, settings.dilate);
-    let dilate_seconds = t2.elapsed().as_secs_f64();
-    Ok(AoMap {
-        image,
-        baked,
-        texels,
-        missed,
-        rays,
-        max_distance: distance,
-        skipped_triangles: 0,
-        timings: AoTimings { bvh_seconds, trace_seconds, dilate_seconds },
-    })
+    let mut map = assemble(width, height, results, settings.dilate, distance);
+    map.missed = hits.iter().filter(|h| h.triangle == u32::MAX).count() as u64;
+    map.timings.bvh_seconds = bvh_seconds;
+    map.timings.trace_seconds = trace_seconds;
+    Ok(map)
 }
 
 /// The high surface point of `hit` as a texel sample of the high mesh (its position, unit
@@ -448,12 +447,7 @@ pub fn bake_ao_vertices(
             &computed
         }
     };
-    let sampling = Sampling {
-        samples: settings.samples,
-        threshold: settings.noise_threshold,
-        distance,
-        terminator: Terminator::new(mesh, settings.terminator_offset),
-    };
+    let sampling = Sampling::new(settings, distance, mesh);
     let corners = sampling.terminator.as_ref().map(|_| lift_corners(mesh, normals));
     let (values, rays): (Vec<f32>, Vec<u32>) = (0..mesh.positions.len())
         .into_par_iter()
@@ -497,6 +491,18 @@ struct Sampling<'a> {
     distance: f32,
     /// The shadow-terminator offset, `None` when off (cutoff 0, or a mesh without normals).
     terminator: Option<Terminator<'a>>,
+}
+
+impl<'a> Sampling<'a> {
+    /// The sampling `settings` ask for, at AO distance `distance`, from the surface of `mesh`.
+    fn new(settings: &AoSettings, distance: f32, mesh: &'a Mesh) -> Self {
+        Sampling {
+            samples: settings.samples,
+            threshold: settings.noise_threshold,
+            distance,
+            terminator: Terminator::new(mesh, settings.terminator_offset),
+        }
+    }
 }
 
 /// What the shadow-terminator offset needs of the baked mesh (the first mesh of the scene).

@@ -936,17 +936,7 @@ pub fn high_hits(
 ) -> Result<Vec<HighHit>> {
     let opts = NormalBakeOptions { samples_per_texel: 1, object_space: true, ..opts.clone() };
     validate_options(&opts)?;
-    low.validate().map_err(|e| Error::Invalid(format!("low mesh: {e}")))?;
-    high.validate().map_err(|e| Error::Invalid(format!("high mesh: {e}")))?;
-    if low.uvs.is_none() {
-        return Err(Error::Invalid("the low mesh has no UVs (run `kiln atlas` first)".into()));
-    }
-    if low.normals.is_none() {
-        return Err(Error::Invalid("the low mesh has no normals".into()));
-    }
-    if cage.is_some_and(|c| c.indices.len() != low.indices.len()) {
-        return Err(Error::Invalid("the cage must have the low mesh's triangles".into()));
-    }
+    validate_meshes(low, high, cage)?;
     let mut stats = NormalBakeStats::default();
     let (tracer, raster) = prepare(low, high, cage, &opts, 1, true, &mut stats)?;
     let per_tile: Vec<Vec<HighHit>> = (0..raster.tile_count())
@@ -963,6 +953,29 @@ pub fn high_hits(
         })
         .collect();
     Ok(per_tile.into_iter().flatten().collect())
+}
+
+/// The meshes of a bake are valid: `low` has UVs and normals, a `cage` has `low`'s triangles.
+fn validate_meshes(low: &Mesh, high: &Mesh, cage: Option<&Mesh>) -> Result<()> {
+    low.validate().map_err(|e| Error::Invalid(format!("low mesh: {e}")))?;
+    high.validate().map_err(|e| Error::Invalid(format!("high mesh: {e}")))?;
+    if low.uvs.is_none() {
+        return Err(Error::Invalid("the low mesh has no UVs (run `kiln atlas` first)".into()));
+    }
+    if low.normals.is_none() {
+        return Err(Error::Invalid("the low mesh has no normals".into()));
+    }
+    if let Some(c) = cage {
+        c.validate().map_err(|e| Error::Invalid(format!("cage: {e}")))?;
+        if c.indices.len() != low.indices.len() {
+            return Err(Error::Invalid(format!(
+                "the cage has {} triangles but the low mesh has {}: a cage must be the low mesh moved outward",
+                c.indices.len(),
+                low.indices.len()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Bakes a normal map of `high` onto the UVs of `low`. `low` needs UVs and normals; its
@@ -987,24 +1000,7 @@ fn bake_normal_map_with(
     wide: bool,
 ) -> Result<NormalBake> {
     let n = validate_options(opts)?;
-    low.validate().map_err(|e| Error::Invalid(format!("low mesh: {e}")))?;
-    high.validate().map_err(|e| Error::Invalid(format!("high mesh: {e}")))?;
-    if low.uvs.is_none() {
-        return Err(Error::Invalid("the low mesh has no UVs (run `kiln atlas` first)".into()));
-    }
-    if low.normals.is_none() {
-        return Err(Error::Invalid("the low mesh has no normals".into()));
-    }
-    if let Some(c) = cage {
-        c.validate().map_err(|e| Error::Invalid(format!("cage: {e}")))?;
-        if c.indices.len() != low.indices.len() {
-            return Err(Error::Invalid(format!(
-                "the cage has {} triangles but the low mesh has {}: a cage must be the low mesh moved outward",
-                c.indices.len(),
-                low.indices.len()
-            )));
-        }
-    }
+    validate_meshes(low, high, cage)?;
     let mut stats = NormalBakeStats {
         width: opts.width,
         height: opts.height,

@@ -4,24 +4,12 @@
 //! against Cycles at 1024, over Cycles' raster mask: RMSE ≤ 0.02 and |mean bias| ≤ 0.005 with
 //! the shadow-terminator offset at Cycles' default. These data are committed, so nothing skips.
 
+#[path = "support/coarse.rs"]
+mod coarse;
+
 use kiln_bake::ao::{bake_ao_map, AoSettings, DEFAULT_TERMINATOR_OFFSET};
-use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
-use kiln_bake::{ColorSpace, Image};
-use std::path::PathBuf;
-
-fn coarse_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/coarse")
-}
-
-fn index() -> serde_json::Value {
-    let text = std::fs::read_to_string(coarse_dir().join("index.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
-}
-
-fn read(name: &str) -> Image {
-    read_image(&coarse_dir().join(name), ColorSpace::Linear).unwrap().0
-}
+use kiln_bake::Image;
 
 /// RMSE and mean signed difference (kiln − reference) of `ao` over `mask`.
 fn compare(ao: &Image, reference: &Image, mask: &Image) -> (f64, f64) {
@@ -42,22 +30,20 @@ fn compare(ao: &Image, reference: &Image, mask: &Image) -> (f64, f64) {
 /// kiln's 256-sample AO of `case`'s low mesh alone, with terminator offset `cutoff`, against
 /// Cycles' `reference` bake: (RMSE, bias).
 fn low_ao(case: &str, cutoff: f32, reference: &str) -> (f64, f64) {
-    let facts = &index()["cases"][case];
+    let facts = &coarse::index()["cases"][case];
     let distance = facts["ao_distance"].as_f64().unwrap() as f32;
-    let mesh = read_mesh(&coarse_dir().join(format!("{case}_low.glb"))).unwrap();
-    let settings = AoSettings {
-        samples: 256,
-        max_distance: Some(distance),
-        dilate: 0,
-        noise_threshold: 0.0,
-        terminator_offset: cutoff,
-    };
+    let mesh = read_mesh(&coarse::low_mesh_path(case)).unwrap();
+    let settings = AoSettings { terminator_offset: cutoff, ..AoSettings::fixed(256, distance) };
     let ao = bake_ao_map(&mesh, &[], 256, 256, &settings, &|_| {}).unwrap();
-    compare(&ao.image, &read(&format!("{case}_{reference}.png")), &read(&format!("{case}_mask_raster.png")))
+    compare(
+        &ao.image,
+        &coarse::read(&format!("{case}_{reference}.png")),
+        &coarse::read(&format!("{case}_mask_raster.png")),
+    )
 }
 
 fn cases() -> Vec<String> {
-    index()["cases"].as_object().unwrap().keys().cloned().collect()
+    coarse::index()["cases"].as_object().unwrap().keys().cloned().collect()
 }
 
 #[test]
@@ -66,9 +52,9 @@ fn coarse_low_ao_matches_cycles_with_the_terminator_offset() {
     for case in cases() {
         let (rmse, bias) = low_ao(&case, DEFAULT_TERMINATOR_OFFSET, "ao_1024spp");
         let (cycles_rmse, cycles_bias) = compare(
-            &read(&format!("{case}_ao_256spp.png")),
-            &read(&format!("{case}_ao_1024spp.png")),
-            &read(&format!("{case}_mask_raster.png")),
+            &coarse::read(&format!("{case}_ao_256spp.png")),
+            &coarse::read(&format!("{case}_ao_1024spp.png")),
+            &coarse::read(&format!("{case}_mask_raster.png")),
         );
         eprintln!(
             "{case}: kiln 256 vs Cycles 1024: RMSE {rmse:.4}, bias {bias:+.4}; Cycles 256 vs 1024: RMSE {cycles_rmse:.4}, bias {cycles_bias:+.4}"

@@ -4,7 +4,7 @@
 
 mod support;
 
-use kiln_bake::ao::{bake_ao_map, AoSettings, DEFAULT_TERMINATOR_OFFSET};
+use kiln_bake::ao::{bake_ao_map, AoSettings};
 use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
 use kiln_bake::ColorSpace;
@@ -19,13 +19,7 @@ fn reference_dir() -> Option<PathBuf> {
 fn compare(case: &str, mesh: &str, distance: f32) -> (f64, f64, usize) {
     let dir = reference_dir().unwrap();
     let mesh = read_mesh(&dir.join(mesh)).unwrap();
-    let settings = AoSettings {
-        samples: 256,
-        max_distance: Some(distance),
-        dilate: 0,
-        noise_threshold: 0.0,
-        terminator_offset: DEFAULT_TERMINATOR_OFFSET,
-    };
+    let settings = AoSettings::fixed(256, distance);
     let ao = bake_ao_map(&mesh, &[], 512, 512, &settings, &|_| {}).unwrap();
     let (reference, _) =
         read_image(&dir.join(format!("ao/{case}_ao_4096spp.png")), ColorSpace::Linear).unwrap();

@@ -8,30 +8,18 @@
 //! `../shared/fixtures/meshes`, the pairs those of `../shared/reference/blender/pairs`; without
 //! `../shared` the test skips (fails under `KILN_REQUIRE_SHARED=1`).
 
+#[path = "support/coarse.rs"]
+mod coarse;
 mod support;
 
 use glam::Vec3;
-use kiln_bake::ao::{bake_ao_map_from_high, AoSettings, DEFAULT_TERMINATOR_OFFSET};
-use kiln_bake::io::image::read_image;
+use kiln_bake::ao::{bake_ao_map_from_high, AoSettings};
 use kiln_bake::io::mesh::read_mesh;
 use kiln_bake::normal::{bake_normal_map, NormalBakeOptions};
 use kiln_bake::normal_verify::decode_map;
-use kiln_bake::{ColorSpace, Image, Mesh};
+use kiln_bake::{Image, Mesh};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-
-fn coarse_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/coarse")
-}
-
-fn index() -> serde_json::Value {
-    let text = std::fs::read_to_string(coarse_dir().join("index.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
-}
-
-fn read(name: &str) -> Image {
-    read_image(&coarse_dir().join(name), ColorSpace::Linear).unwrap().0
-}
+use std::path::Path;
 
 /// RMSE and mean signed difference (kiln − reference) over `mask` without the texels of
 /// `left_out`, and the mask texels kiln did not bake.
@@ -79,21 +67,16 @@ fn from_high(
         dilate: 0,
         ..Default::default()
     };
-    let settings = AoSettings {
-        samples: 256,
-        max_distance: Some(distance),
-        dilate: 0,
-        noise_threshold: 0.0,
-        terminator_offset: DEFAULT_TERMINATOR_OFFSET,
-    };
+    let settings = AoSettings::fixed(256, distance);
     let ao = bake_ao_map_from_high(&low, &high, None, &[], &projection, &settings, &|_| {}).unwrap();
-    let mask = read(mask);
+    let mask = coarse::read(mask);
     let left_out = match normal_reference {
-        Some(name) => blender_normal_outliers(&low, &high, &projection, &read(name), &mask),
+        Some(name) => blender_normal_outliers(&low, &high, &projection, &coarse::read(name), &mask),
         None => vec![false; ao.baked.len()],
     };
-    let (rmse, bias, unbaked) = compare(&ao.image, &ao.baked, &read(reference), &mask, &left_out);
-    let (all, _, _) = compare(&ao.image, &ao.baked, &read(reference), &mask, &vec![false; left_out.len()]);
+    let (rmse, bias, unbaked) = compare(&ao.image, &ao.baked, &coarse::read(reference), &mask, &left_out);
+    let (all, _, _) =
+        compare(&ao.image, &ao.baked, &coarse::read(reference), &mask, &vec![false; left_out.len()]);
     eprintln!(
         "{label}: RMSE {rmse:.4}, bias {bias:+.4} ({} texels left out; all: RMSE {all:.4}), {unbaked} mask texels not baked, {} missed",
         left_out.iter().filter(|&&b| b).count(),
@@ -130,7 +113,7 @@ fn blender_normal_outliers(
 #[test]
 fn ao_from_the_high_matches_cycles_selected_to_active_on_coarse_lows() {
     let Some(meshes) = support::shared_path("fixtures/meshes") else { return };
-    let index = index();
+    let index = coarse::index();
     let mut failures = Vec::new();
     for (case, facts) in index["cases"].as_object().unwrap() {
         if facts["shading"] != "smooth" {
@@ -139,7 +122,7 @@ fn ao_from_the_high_matches_cycles_selected_to_active_on_coarse_lows() {
         let f = |k: &str| facts[k].as_f64().unwrap() as f32;
         let (rmse, _, unbaked) = from_high(
             case,
-            &coarse_dir().join(format!("{case}_low.glb")),
+            &coarse::low_mesh_path(case),
             &meshes.join(format!("{}.obj", facts["mesh"].as_str().unwrap())),
             f("cage_extrusion"),
             f("max_ray_distance"),
@@ -158,7 +141,7 @@ fn ao_from_the_high_matches_cycles_selected_to_active_on_coarse_lows() {
 #[test]
 fn ao_from_the_high_matches_cycles_selected_to_active_on_the_blender_pairs() {
     let Some(pairs) = support::shared_path("reference/blender/pairs") else { return };
-    let index = index();
+    let index = coarse::index();
     let mut failures = Vec::new();
     for (name, facts) in index["pairs"].as_object().unwrap() {
         let f = |k: &str| facts[k].as_f64().unwrap() as f32;

@@ -3,29 +3,15 @@
 //! Blender's selected-to-active bakes of the fixture highs (1 sample per texel, window 2.5% of the
 //! diagonal each way) kiln's texels agree inside Blender's hit mask.
 
+#[path = "support/coarse.rs"]
+mod coarse;
 mod support;
 
 use glam::Vec3;
-use kiln_bake::io::image::read_image;
 use kiln_bake::io::mesh::read_mesh;
 use kiln_bake::normal::{bake_normal_map, NormalBakeOptions};
 use kiln_bake::normal_verify::{decode_map, HighReference};
-use kiln_bake::{ColorSpace, Image};
 use std::collections::HashMap;
-use std::path::PathBuf;
-
-fn coarse_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/coarse")
-}
-
-fn index() -> serde_json::Value {
-    let text = std::fs::read_to_string(coarse_dir().join("index.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
-}
-
-fn read(name: &str) -> Image {
-    read_image(&coarse_dir().join(name), ColorSpace::Linear).unwrap().0
-}
 
 fn options(size: u32) -> NormalBakeOptions {
     NormalBakeOptions { width: size, height: size, dilate: 0, ..Default::default() }
@@ -35,8 +21,8 @@ fn options(size: u32) -> NormalBakeOptions {
 fn self_bakes_of_coarse_lows_miss_no_texel() {
     // Regression: a mesh baked onto itself missed 0.1% of its texels, all conservative edge
     // samples on chart borders, whose rays slipped between the triangles meeting at the edge.
-    for case in index()["cases"].as_object().unwrap().keys() {
-        let low = read_mesh(&coarse_dir().join(format!("{case}_low.glb"))).unwrap();
+    for case in coarse::index()["cases"].as_object().unwrap().keys() {
+        let low = read_mesh(&coarse::low_mesh_path(case)).unwrap();
         for size in [256, 512] {
             let bake = bake_normal_map(&low, &low, None, &options(size)).unwrap();
             let s = &bake.stats;
@@ -49,13 +35,14 @@ fn self_bakes_of_coarse_lows_miss_no_texel() {
 /// kiln's and Blender's maps of `case` compared inside Blender's hit mask, each also against
 /// the high normal an independent ray finds ([`HighReference::normal_along`], brute force).
 fn against_blender(case: &str, facts: &serde_json::Value, meshes: &std::path::Path) -> Comparison {
-    let low = read_mesh(&coarse_dir().join(format!("{case}_low.glb"))).unwrap();
+    let low = read_mesh(&coarse::low_mesh_path(case)).unwrap();
     let high = read_mesh(&meshes.join(format!("{}.obj", facts["mesh"].as_str().unwrap()))).unwrap();
     let f = |k: &str| facts[k].as_f64().unwrap() as f32;
     let (front, back) = (f("cage_extrusion"), f("max_ray_distance") - f("cage_extrusion"));
     let opts = NormalBakeOptions { max_front: Some(front), max_back: Some(back), ..options(256) };
     let bake = bake_normal_map(&low, &high, None, &opts).unwrap();
-    let (reference, mask) = (read(&format!("{case}_normal.png")), read(&format!("{case}_mask_hit.png")));
+    let (reference, mask) =
+        (coarse::read(&format!("{case}_normal.png")), coarse::read(&format!("{case}_mask_hit.png")));
     let keep = |x: u32, y: u32| mask.texel(x, y)[0] > 0.5;
     // Both maps decoded with the low mesh's MikkTSpace frame, compared as world normals.
     let ours: HashMap<(u32, u32), Vec3> = decode_map(&low, &bake.normal, false, false, keep)
@@ -109,7 +96,7 @@ fn where_coarse_low_normal_maps_differ_from_blender_blender_misses_the_high_norm
     // high normal the verifier's ray finds, Blender's is not.
     let Some(meshes) = support::shared_path("fixtures/meshes") else { return };
     let mut failures = Vec::new();
-    for (case, facts) in index()["cases"].as_object().unwrap() {
+    for (case, facts) in coarse::index()["cases"].as_object().unwrap() {
         let c = against_blender(case, facts, &meshes);
         let kiln_wrong = c.apart.iter().filter(|(ek, eb)| *ek > 1.0 || *eb < 4.0).count();
         eprintln!(
