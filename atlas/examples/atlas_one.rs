@@ -19,6 +19,18 @@ fn main() {
     if let Some(v) = env("COST") {
         opts.charts.max_cost = v;
     }
+    if let Some(v) = env("MERGE_L2") {
+        opts.charts.merge_max_l2 = v;
+    }
+    if let Some(v) = env("MAX_STRETCH") {
+        opts.charts.max_stretch = v;
+    }
+    if let Some(v) = env("RATE") {
+        opts.charts.stretch_per_seam = v;
+    }
+    if let Some(v) = env("MIN_FILL") {
+        opts.charts.merge_min_fill = v;
+    }
     if let Some(v) = env("MERGE") {
         opts.charts.merge_fraction = v;
     }

@@ -2,6 +2,8 @@
 //!
 //! Positions and triangle indices in, a new vertex list with UVs out (like xatlas): each output
 //! vertex refers (`xref`) to the input vertex it copies, and is split along chart boundaries.
+//! Duplicate input vertices (bit-identical position, normal and UV) that meet inside a chart
+//! become one output vertex, referring to the first of them.
 //! Pipeline: [`topology`] (welding, manifold adjacency) → [`segment`] (region growing) →
 //! [`param`] (planar projection or LSCM, validated; invalid charts are split) → [`orient`]
 //! (minimum-area box) → [`pack`] (rasterized first-fit with true rotations and padding) →
@@ -19,6 +21,7 @@
 pub mod chart;
 pub mod islands;
 pub mod lscm;
+pub mod merge;
 pub mod orient;
 pub mod pack;
 pub mod padding;
@@ -27,6 +30,7 @@ pub mod preview;
 pub mod segment;
 pub mod sparse;
 pub mod stats;
+pub mod strips;
 pub mod topology;
 pub mod validate;
 
@@ -219,6 +223,10 @@ pub struct AtlasStats {
     pub mirrored_charts: usize,
     /// Repairs.
     pub repairs: Repairs,
+    /// Chart pairs merged after flattening ([`merge`]).
+    pub merged_charts: usize,
+    /// Cuts across long or thin charts ([`strips`]).
+    pub strip_cuts: usize,
     /// Timings.
     pub timings: Timings,
 }
@@ -292,7 +300,8 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
     let start = Instant::now();
     check_input(input, options)?;
     let mut timings = Timings::default();
-    let (topo, _weld) = Topology::build(input.positions, input.indices, input.normals, input.uvs);
+    let (topo, weld) = Topology::build(input.positions, input.indices, input.normals, input.uvs);
+    let first_twin = first_twins(input, &weld);
     timings.topology_s = start.elapsed().as_secs_f64();
     let mut repairs = Repairs {
         degenerate_faces: topo.degenerate.iter().filter(|&&d| d).count(),
@@ -303,6 +312,7 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
 
     // Charts, flattened (input length units, v up).
     let t = Instant::now();
+    let (mut merged_charts, mut strip_cuts) = (0, 0);
     let flat: Vec<param::FlatChart> = if options.repack {
         let uvs = input.uvs.ok_or(AtlasError::NoInputUvs)?;
         let charts = islands::input_islands(&topo, input.indices, uvs);
@@ -331,6 +341,27 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
             repairs.add(&counters);
             flat.extend(charts);
         }
+        let mesh_area: f64 = topo.areas.iter().sum();
+        let max_side = (mesh_area / LARGE_CHART_FILL).sqrt() * MAX_CHART_SIDE;
+        if options.charts.merge_max_l2 > 0.0 {
+            let limits = merge::MergeLimits {
+                max_l2: options.charts.merge_max_l2,
+                max_linf: options.charts.max_stretch,
+                min_fill: options.charts.merge_min_fill,
+                stretch_per_seam: options.charts.stretch_per_seam,
+                max_side,
+                max_rounds: 64,
+            };
+            let mut counters = param::FlattenCounters::default();
+            let (merged, count) = merge::merge_charts(&topo, flat, &limits, &mut counters);
+            flat = merged;
+            merged_charts = count;
+        }
+        let limits =
+            strips::StripLimits { max_side, min_fill: STRIP_MIN_FILL, min_area: STRIP_MIN_AREA * mesh_area };
+        let (cut, count) = strips::split_strips(&topo, flat, &limits);
+        flat = cut;
+        strip_cuts = count;
         for f in 0..topo.face_count() {
             if topo.degenerate[f] {
                 flat.push(param::degenerate_chart(&topo, f as u32));
@@ -346,7 +377,7 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
     let mut flat = flat;
     let (mut atlas, mut st) = loop {
         let t = Instant::now();
-        let atlas = assemble(input, options, &flat)?;
+        let atlas = assemble(input, options, &flat, &first_twin)?;
         timings.pack_s += t.elapsed().as_secs_f64();
         let (st, overlapping) = stats::measure_charts(&atlas, input.positions);
         if overlapping.is_empty() || options.repack {
@@ -377,6 +408,8 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
         timings.parameterize_s += t.elapsed().as_secs_f64();
     };
     st.repairs = repairs;
+    st.merged_charts = merged_charts;
+    st.strip_cuts = strip_cuts;
     for c in &atlas.charts {
         let k = match c.kind {
             ChartKind::Planar => 0,
@@ -393,28 +426,46 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
     Ok(atlas)
 }
 
+/// For every input vertex, the first input vertex identical to it: same welded position and
+/// bit-identical normal and UV where those are given. Such duplicates are interchangeable, so
+/// one output vertex serves them all where they meet inside a chart.
+fn first_twins(input: &AtlasInput, weld: &[u32]) -> Vec<u32> {
+    let mut first: HashMap<(u32, [u32; 3], [u32; 2]), u32> = HashMap::with_capacity(weld.len());
+    (0..weld.len())
+        .map(|i| {
+            let n = input.normals.map_or([0; 3], |n| n[i].map(f32::to_bits));
+            let uv = input.uvs.map_or([0; 2], |u| u[i].map(f32::to_bits));
+            *first.entry((weld[i], n, uv)).or_insert(i as u32)
+        })
+        .collect()
+}
+
+/// The fill assumed to estimate the atlas side (in chart units) from the charts' total area.
+const LARGE_CHART_FILL: f64 = 0.7;
+
+/// A chart whose minimum-area box has a longer side above this fraction of the estimated atlas
+/// side is turned to minimise that side instead.
+const LARGE_CHART_SIDE: f64 = 0.5;
+
+/// No chart is merged (or left by segmentation) with a longer side above this fraction of the
+/// estimated atlas side: a long strip bounds the density of everything else.
+const MAX_CHART_SIDE: f64 = 0.6;
+
+/// Charts of at least [`STRIP_MIN_AREA`] of the mesh area that fill less than this of their
+/// minimum-area box are cut ([`strips`]).
+const STRIP_MIN_FILL: f64 = 0.25;
+
+/// See [`STRIP_MIN_FILL`].
+const STRIP_MIN_AREA: f64 = 0.01;
+
 /// Orients every chart to its minimum-area box, packs the charts and writes the output mesh
 /// (statistics left empty).
 fn assemble(
     input: &AtlasInput,
     options: &AtlasOptions,
     flat: &[param::FlatChart],
+    first_twin: &[u32],
 ) -> Result<Atlas, AtlasError> {
-    // Turn every chart to its minimum-area box (degenerate charts already lie on an axis).
-    let pack_charts: Vec<pack::PackChart> = flat
-        .par_iter()
-        .map(|c| {
-            let angle = if c.kind == ChartKind::Degenerate { 0.0 } else { orient::min_area_rotation(&c.uv) };
-            let (s, co) = angle.sin_cos();
-            let rot = |p: DVec2| DVec2::new(co * p.x - s * p.y, s * p.x + co * p.y);
-            let triangles = c
-                .tris
-                .iter()
-                .map(|t| [rot(c.uv[t[0] as usize]), rot(c.uv[t[1] as usize]), rot(c.uv[t[2] as usize])])
-                .collect();
-            pack::PackChart { triangles }
-        })
-        .collect();
     let total_area: f64 = flat
         .iter()
         .map(|c| {
@@ -431,6 +482,33 @@ fn assemble(
                 .sum::<f64>()
         })
         .sum();
+    // Turn every chart to its minimum-area box (degenerate charts already lie on an axis), except
+    // a chart whose box would span much of the atlas: its longer side bounds the density, so it
+    // is turned to the box with the shortest longer side instead.
+    let atlas_side = (total_area / LARGE_CHART_FILL).sqrt();
+    let pack_charts: Vec<pack::PackChart> = flat
+        .par_iter()
+        .map(|c| {
+            let angle = if c.kind == ChartKind::Degenerate {
+                0.0
+            } else {
+                let angle = orient::min_area_rotation(&c.uv);
+                if orient::longer_side(&c.uv, angle) > LARGE_CHART_SIDE * atlas_side {
+                    orient::min_side_rotation(&c.uv)
+                } else {
+                    angle
+                }
+            };
+            let (s, co) = angle.sin_cos();
+            let rot = |p: DVec2| DVec2::new(co * p.x - s * p.y, s * p.x + co * p.y);
+            let triangles = c
+                .tris
+                .iter()
+                .map(|t| [rot(c.uv[t[0] as usize]), rot(c.uv[t[1] as usize]), rot(c.uv[t[2] as usize])])
+                .collect();
+            pack::PackChart { triangles }
+        })
+        .collect();
     let params = pack::PackParams {
         resolution: options.resolution,
         padding: options.padding,
@@ -463,7 +541,7 @@ fn assemble(
         let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         for (ti, (&face, tri)) in c.faces.iter().zip(&c.tris).enumerate() {
             for k in 0..3 {
-                let xref = input.indices[face as usize][k];
+                let xref = first_twin[input.indices[face as usize][k] as usize];
                 let id = *map.entry((tri[k], xref)).or_insert_with(|| {
                     let p = pack::rotate(pc.triangles[ti][k], pl.quarter_turns) * tpu - pl.min + pl.offset;
                     lo = lo.min(p);

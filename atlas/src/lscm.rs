@@ -16,12 +16,22 @@ use glam::{DVec2, DVec3};
 /// Flattens the triangle mesh (`positions`, `tris`) starting from `initial`, pinning the two
 /// vertices `pins` at their initial positions. Returns the new (u, v) per vertex.
 pub fn lscm(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], pins: [usize; 2]) -> Vec<DVec2> {
+    let mut fixed = vec![false; positions.len()];
+    fixed[pins[0]] = true;
+    fixed[pins[1]] = true;
+    lscm_fixed(positions, tris, initial, &fixed)
+}
+
+/// LSCM with every vertex marked in `fixed` held at its `initial` position (at least two, or the
+/// map is defined only up to a similarity). Triangles with all three corners fixed drop out, so
+/// relaxing a small region of a large chart costs in proportion to the region.
+pub fn lscm_fixed(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], fixed: &[bool]) -> Vec<DVec2> {
     let n = positions.len();
     // dof index: u_i = i, v_i = n + i; free dofs are renumbered, pinned ones carry values.
     let mut free = vec![u32::MAX; 2 * n];
     let mut nfree = 0u32;
     for i in 0..n {
-        if i != pins[0] && i != pins[1] {
+        if !fixed[i] {
             free[i] = nfree;
             free[n + i] = nfree + 1;
             nfree += 2;
@@ -43,6 +53,9 @@ pub fn lscm(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], pins: [us
         }
     };
     for t in tris {
+        if t.iter().all(|&v| fixed[v as usize]) {
+            continue;
+        }
         let p = [positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]];
         let e1 = p[1] - p[0];
         let e2 = p[2] - p[0];
@@ -96,7 +109,7 @@ pub fn lscm(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], pins: [us
         }
     }
     let a = Csr::from_triplets(nfree as usize, triplets);
-    let max_iter = 200 + 20 * (n as f64).sqrt() as usize;
+    let max_iter = 200 + 20 * ((nfree / 2 + 2) as f64).sqrt() as usize;
     conjugate_gradient(&a, &rhs, &mut x, 1e-10, max_iter.min(20_000));
     for i in 0..n {
         if free[i] != u32::MAX {

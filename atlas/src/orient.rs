@@ -71,6 +71,78 @@ pub fn min_area_rotation(points: &[DVec2]) -> f64 {
     best.1
 }
 
+/// Extent `(w, h)` of the axis-aligned box of `hull` (or any points) turned by `angle`.
+pub fn extent(hull: &[DVec2], angle: f64) -> (f64, f64) {
+    let (s, c) = angle.sin_cos();
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for p in hull {
+        let q = DVec2::new(c * p.x - s * p.y, s * p.x + c * p.y);
+        lo = lo.min(q);
+        hi = hi.max(q);
+    }
+    (hi.x - lo.x, hi.y - lo.y)
+}
+
+/// The longer side of the axis-aligned box of `points` turned by `angle`.
+pub fn longer_side(points: &[DVec2], angle: f64) -> f64 {
+    let (w, h) = extent(points, angle);
+    w.max(h)
+}
+
+/// Steps of the sweep over a quarter turn in [`min_side_rotation`].
+const SIDE_SWEEP: usize = 90;
+
+/// The rotation angle (radians) that makes the longer side of the points' axis-aligned box as short
+/// as it can be (the box that fits a square best), the smaller area breaking ties within 1e-9.
+///
+/// The longer side `max(w(θ), h(θ))` has its minima either where a hull edge is on a side (as for
+/// the minimum-area box) or where `w = h`; the candidates are the hull edges' angles and a sweep
+/// of a quarter turn in [`SIDE_SWEEP`] steps, the best refined by golden-section search within one
+/// step. Cost: O(h·(h + SIDE_SWEEP)) for h hull vertices.
+pub fn min_side_rotation(points: &[DVec2]) -> f64 {
+    let hull = convex_hull(points);
+    if hull.len() < 3 {
+        return min_area_rotation(points);
+    }
+    let score = |a: f64| {
+        let (w, h) = extent(&hull, a);
+        (w.max(h), w * h)
+    };
+    let better = |x: (f64, f64), y: (f64, f64)| {
+        x.0 < y.0 * (1.0 - 1e-9) || (x.0 <= y.0 * (1.0 + 1e-9) && x.1 < y.1 * (1.0 - 1e-9))
+    };
+    let mut best_angle = min_area_rotation(points);
+    let mut best = score(best_angle);
+    let step = std::f64::consts::FRAC_PI_2 / SIDE_SWEEP as f64;
+    let edges = (0..hull.len()).map(|i| {
+        let e = hull[(i + 1) % hull.len()] - hull[i];
+        -e.y.atan2(e.x)
+    });
+    for a in edges.chain((0..SIDE_SWEEP).map(|k| k as f64 * step)) {
+        let s = score(a);
+        if better(s, best) {
+            best = s;
+            best_angle = a;
+        }
+    }
+    // Golden-section search on the longer side around the best candidate.
+    let (mut lo, mut hi) = (best_angle - step, best_angle + step);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..40 {
+        let (m1, m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if score(m1).0 <= score(m2).0 {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    let refined = 0.5 * (lo + hi);
+    if better(score(refined), best) {
+        best_angle = refined;
+    }
+    best_angle
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,5 +160,19 @@ mod tests {
         let lo = back.iter().fold(DVec2::splat(f64::INFINITY), |m, p| m.min(*p));
         let hi = back.iter().fold(DVec2::splat(f64::NEG_INFINITY), |m, p| m.max(*p));
         assert!(((hi - lo).x * (hi - lo).y - 4.0).abs() < 1e-9, "{:?}", hi - lo);
+    }
+
+    #[test]
+    fn longer_side_is_minimised_not_the_area() {
+        // A thin 10 × 1 diagonal bar: its minimum-area box is 10 × 1 (longer side 10); turned 45°
+        // from that, its box is about 7.8 × 7.8, which fits a square better.
+        let bar = [DVec2::new(0.0, 0.0), DVec2::new(10.0, 0.0), DVec2::new(10.0, 1.0), DVec2::new(0.0, 1.0)];
+        let (w, h) = extent(&convex_hull(&bar), min_side_rotation(&bar));
+        let want = 11.0 / 2f64.sqrt();
+        assert!(w.max(h) < want + 1e-6 && w.max(h) < 10.0, "{w} x {h}");
+        // A square is left with its sides on the axes.
+        let sq = [DVec2::new(0.0, 0.0), DVec2::new(2.0, 0.0), DVec2::new(2.0, 2.0), DVec2::new(0.0, 2.0)];
+        let (w, h) = extent(&convex_hull(&sq), min_side_rotation(&sq));
+        assert!((w - 2.0).abs() < 1e-9 && (h - 2.0).abs() < 1e-9, "{w} x {h}");
     }
 }

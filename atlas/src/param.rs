@@ -14,7 +14,7 @@
 //! Units: input length units. Cost: dominated by LSCM.
 
 use crate::chart::ChartMesh;
-use crate::lscm::lscm;
+use crate::lscm::{lscm, lscm_fixed};
 use crate::topology::Topology;
 use crate::validate::{count_overlaps, orientation_ok, signed_area2};
 use glam::{DVec2, DVec3};
@@ -97,70 +97,9 @@ pub fn flatten(topo: &Topology, faces: Vec<u32>, counters: &mut FlattenCounters)
             work.push(a);
             continue;
         }
-        let areas: Vec<f64> = mesh.faces.iter().map(|&f| topo.areas[f as usize]).collect();
-        let area_3d: f64 = areas.iter().sum();
-        let normal =
-            mesh.faces.iter().map(|&f| topo.normals[f as usize] * topo.areas[f as usize]).sum::<DVec3>();
-        let normal = normal.try_normalize().unwrap_or(topo.normals[mesh.faces[0] as usize]);
-        let max_dev =
-            mesh.faces.iter().map(|&f| 1.0 - topo.normals[f as usize].dot(normal)).fold(0.0, f64::max);
-        let (t, b) = frame(normal);
-        let projected: Vec<DVec2> = mesh.positions.iter().map(|p| DVec2::new(p.dot(t), p.dot(b))).collect();
-        let valid =
-            |uv: &[DVec2]| orientation_ok(uv, &mesh.tris, &areas) && count_overlaps(uv, &mesh.tris, 1) == 0;
-        let mut accepted = None;
-        if max_dev < 1e-9 && valid(&projected) {
-            accepted = Some((projected.clone(), ChartKind::Planar));
-        }
-        if accepted.is_none() && mesh.faces.len() > 1 {
-            let (lo, hi) = projected
-                .iter()
-                .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(l, h), p| {
-                    (l.min(*p), h.max(*p))
-                });
-            let axis = if hi.x - lo.x >= hi.y - lo.y { 0 } else { 1 };
-            let key = |p: &DVec2| if axis == 0 { p.x } else { p.y };
-            let mut pin_lo = 0;
-            let mut pin_hi = 0;
-            for (i, p) in projected.iter().enumerate() {
-                if key(p) < key(&projected[pin_lo]) {
-                    pin_lo = i;
-                }
-                if key(p) > key(&projected[pin_hi]) {
-                    pin_hi = i;
-                }
-            }
-            if pin_lo != pin_hi {
-                let mut uv = lscm(&mesh.positions, &mesh.tris, &projected, [pin_lo, pin_hi]);
-                if uv.iter().all(|p| p.is_finite()) {
-                    let total: f64 = mesh
-                        .tris
-                        .iter()
-                        .map(|t| signed_area2(uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]))
-                        .sum();
-                    if total < 0.0 {
-                        uv.iter_mut().for_each(|p| p.x = -p.x);
-                    }
-                    if !orientation_ok(&uv, &mesh.tris, &areas) {
-                        counters.flipped += 1;
-                    } else if count_overlaps(&uv, &mesh.tris, 1) != 0 {
-                        counters.overlapping += 1;
-                    } else {
-                        accepted = Some((uv, ChartKind::Conformal));
-                    }
-                }
-            }
-            if accepted.is_none() && max_dev < 0.05 && valid(&projected) {
-                counters.ortho_fallbacks += 1;
-                accepted = Some((projected.clone(), ChartKind::Ortho));
-            }
-        } else if accepted.is_none() && valid(&projected) {
-            // A single triangle: its projection onto its own plane is exact.
-            accepted = Some((projected.clone(), ChartKind::Planar));
-        }
+        let accepted = flatten_disk(topo, &mesh, None, counters);
         match accepted {
-            Some((mut uv, kind)) => {
-                normalize_area(&mut uv, &mesh.tris, area_3d);
+            Some((uv, kind)) => {
                 out.push(FlatChart { faces: mesh.faces, tris: mesh.tris, uv, kind });
             }
             None if mesh.faces.len() > 1 => {
@@ -178,6 +117,89 @@ pub fn flatten(topo: &Topology, faces: Vec<u32>, counters: &mut FlattenCounters)
         }
     }
     out
+}
+
+/// One attempt at flattening a chart that is a topological disk: the exact projection if it is
+/// planar, else LSCM, else the orthogonal projection if it is nearly flat. Returns the UVs scaled
+/// to the chart's 3D area, or None if no map passed validation (the chart must then be split).
+///
+/// `start`, if given, is a layout of the chart's vertices close to its LSCM map (the aligned maps
+/// of two charts being merged) and the vertices to hold where they are: LSCM then relaxes only
+/// the others, starting from that layout (see [`crate::merge`]).
+pub fn flatten_disk(
+    topo: &Topology,
+    mesh: &ChartMesh,
+    start: Option<(&[DVec2], &[bool])>,
+    counters: &mut FlattenCounters,
+) -> Option<(Vec<DVec2>, ChartKind)> {
+    let areas: Vec<f64> = mesh.faces.iter().map(|&f| topo.areas[f as usize]).collect();
+    let area_3d: f64 = areas.iter().sum();
+    let normal = mesh.faces.iter().map(|&f| topo.normals[f as usize] * topo.areas[f as usize]).sum::<DVec3>();
+    let normal = normal.try_normalize().unwrap_or(topo.normals[mesh.faces[0] as usize]);
+    let max_dev = mesh.faces.iter().map(|&f| 1.0 - topo.normals[f as usize].dot(normal)).fold(0.0, f64::max);
+    let (t, b) = frame(normal);
+    let projected: Vec<DVec2> = mesh.positions.iter().map(|p| DVec2::new(p.dot(t), p.dot(b))).collect();
+    let valid =
+        |uv: &[DVec2]| orientation_ok(uv, &mesh.tris, &areas) && count_overlaps(uv, &mesh.tris, 1) == 0;
+    let mut accepted = None;
+    if max_dev < 1e-9 && valid(&projected) {
+        accepted = Some((projected.clone(), ChartKind::Planar));
+    }
+    if accepted.is_none() && mesh.faces.len() > 1 {
+        let initial = start.map_or(&projected[..], |s| s.0);
+        let (lo, hi) = initial
+            .iter()
+            .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(l, h), p| {
+                (l.min(*p), h.max(*p))
+            });
+        let axis = if hi.x - lo.x >= hi.y - lo.y { 0 } else { 1 };
+        let key = |p: &DVec2| if axis == 0 { p.x } else { p.y };
+        let mut pin_lo = 0;
+        let mut pin_hi = 0;
+        for (i, p) in initial.iter().enumerate() {
+            if key(p) < key(&initial[pin_lo]) {
+                pin_lo = i;
+            }
+            if key(p) > key(&initial[pin_hi]) {
+                pin_hi = i;
+            }
+        }
+        let held = start.map(|s| s.1).filter(|f| f.iter().filter(|&&x| x).count() >= 2);
+        if pin_lo != pin_hi || held.is_some() {
+            let mut uv = match held {
+                Some(fixed) => lscm_fixed(&mesh.positions, &mesh.tris, initial, fixed),
+                None => lscm(&mesh.positions, &mesh.tris, initial, [pin_lo, pin_hi]),
+            };
+            if uv.iter().all(|p| p.is_finite()) {
+                let total: f64 = mesh
+                    .tris
+                    .iter()
+                    .map(|t| signed_area2(uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]))
+                    .sum();
+                if total < 0.0 {
+                    uv.iter_mut().for_each(|p| p.x = -p.x);
+                }
+                if !orientation_ok(&uv, &mesh.tris, &areas) {
+                    counters.flipped += 1;
+                } else if count_overlaps(&uv, &mesh.tris, 1) != 0 {
+                    counters.overlapping += 1;
+                } else {
+                    accepted = Some((uv, ChartKind::Conformal));
+                }
+            }
+        }
+        if accepted.is_none() && max_dev < 0.05 && valid(&projected) {
+            counters.ortho_fallbacks += 1;
+            accepted = Some((projected.clone(), ChartKind::Ortho));
+        }
+    } else if accepted.is_none() && valid(&projected) {
+        // A single triangle: its projection onto its own plane is exact.
+        accepted = Some((projected.clone(), ChartKind::Planar));
+    }
+    accepted.map(|(mut uv, kind)| {
+        normalize_area(&mut uv, &mesh.tris, area_3d);
+        (uv, kind)
+    })
 }
 
 /// A triangle laid out in its own plane with its 3D edge lengths, counter-clockwise.

@@ -50,6 +50,17 @@ pub struct ChartOptions {
     pub max_normal_deviation: f64,
     /// Charts below this fraction of the mean chart area try to merge into a neighbour.
     pub merge_fraction: f64,
+    /// After flattening, neighbouring charts merge while the union's area-weighted L2 stretch
+    /// stays at or below this ([`crate::merge`]); 0 = no merging.
+    pub merge_max_l2: f64,
+    /// A merge is kept only if the rise in the atlas's L2² it causes is at most this times the
+    /// fall in the seam ratio (seam length over all edge length).
+    pub stretch_per_seam: f64,
+    /// Largest L∞ stretch (worst triangle) a merged chart may have.
+    pub max_stretch: f64,
+    /// A merged chart fills at least this fraction of its minimum-area box, or as much as its
+    /// parts did.
+    pub merge_min_fill: f64,
 }
 
 impl Default for ChartOptions {
@@ -63,8 +74,12 @@ impl Default for ChartOptions {
             normal_seam_weight: 4.0,
             texture_seam_weight: 0.5,
             max_cost: 2.0,
-            max_normal_deviation: 0.2,
+            max_normal_deviation: 0.1,
             merge_fraction: 0.25,
+            merge_max_l2: 1.01,
+            stretch_per_seam: 0.4,
+            max_stretch: 1.5,
+            merge_min_fill: 0.5,
         }
     }
 }

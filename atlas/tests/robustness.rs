@@ -12,7 +12,10 @@ fn run(positions: &[[f32; 3]], indices: &[[u32; 3]], options: &AtlasOptions) -> 
     for (f, tri) in atlas.indices.iter().enumerate() {
         for (k, &v) in tri.iter().enumerate() {
             let out = atlas.vertices[v as usize];
-            assert_eq!(out.xref, indices[f][k], "face {f} corner {k} refers to its input vertex");
+            // The input vertex itself or the first bit-identical duplicate of it.
+            let (a, b) = (positions[out.xref as usize], positions[indices[f][k] as usize]);
+            assert!(out.xref <= indices[f][k], "face {f} corner {k}: xref {} after its vertex", out.xref);
+            assert_eq!(a.map(|c| (c + 0.0).to_bits()), b.map(|c| (c + 0.0).to_bits()), "face {f} corner {k}");
             assert!(out.uv.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c)), "uv {:?}", out.uv);
         }
     }
