@@ -110,6 +110,22 @@ pub fn evaluate_report(g: &Gates, report: &AssetReport) -> Vec<GateResult> {
             true,
         );
         rows.compare(
+            Bound::AtMost,
+            "atlas.max_seam_ratio",
+            "atlas",
+            a.seam_ratio,
+            g.atlas.max_seam_ratio.map(f64::from),
+            true,
+        );
+        rows.compare(
+            Bound::AtMost,
+            "atlas.max_vertex_ratio",
+            "atlas",
+            a.vertex_ratio,
+            g.atlas.max_vertex_ratio.map(f64::from),
+            true,
+        );
+        rows.compare(
             Bound::AtLeast,
             "atlas.min_padding",
             "atlas",

@@ -141,8 +141,8 @@ pub fn render(report: &AssetReport, pictures: &[Picture]) -> String {
         let _ = write!(
             o,
             "<table><tr><th>atlas</th><th>resolution</th><th>padding</th><th>charts</th><th>utilization</th>\
-             <th>L2 stretch</th><th>L∞ stretch</th><th>overlaps</th><th>min padding</th></tr>\
-             <tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr></table>",
+             <th>L2 stretch</th><th>L∞ stretch</th><th>seam ratio</th><th>vertices (× input)</th><th>overlaps</th><th>min padding</th></tr>\
+             <tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr></table>",
             if a.generated { "generated" } else { "input UVs" },
             a.resolution,
             a.padding,
@@ -150,6 +150,11 @@ pub fn render(report: &AssetReport, pictures: &[Picture]) -> String {
             fmt_opt(a.utilization, 3),
             fmt_opt(a.stretch_l2, 3),
             fmt_opt(a.stretch_linf, 3),
+            fmt_opt(a.seam_ratio, 3),
+            match (a.vertices, a.vertex_ratio) {
+                (Some(v), Some(r)) => format!("{v} ({r:.2}×)"),
+                _ => "—".into(),
+            },
             a.overlaps.map(|c| c.to_string()).unwrap_or_else(|| "—".into()),
             fmt_opt(a.min_padding, 1),
         );

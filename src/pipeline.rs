@@ -544,6 +544,9 @@ fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, Error> {
         utilization: Some(s.utilization),
         stretch_l2: Some(s.stretch.l2),
         stretch_linf: Some(s.stretch.linf),
+        seam_ratio: Some(s.seam_ratio),
+        vertices: Some(s.output_vertices as u64),
+        vertex_ratio: Some(s.output_vertices as f64 / s.input_vertices.max(1) as f64),
         overlaps: Some(s.overlapping_pairs as u64),
         // Measured on the packed UVs at the atlas resolution (conservative chart-id bitmap),
         // not taken from the setting.

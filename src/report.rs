@@ -111,6 +111,12 @@ pub struct AtlasReport {
     pub stretch_l2: Option<f64>,
     /// Largest L∞ stretch.
     pub stretch_linf: Option<f64>,
+    /// 3D length of UV-seam edges over that of all mesh edges.
+    pub seam_ratio: Option<f64>,
+    /// Vertices of the output mesh.
+    pub vertices: Option<u64>,
+    /// Output vertices over input vertices (what the seams cost in duplicated vertices).
+    pub vertex_ratio: Option<f64>,
     /// Overlapping triangle pairs.
     pub overlaps: Option<u64>,
     /// Smallest distance in texels between two charts or a chart and the border.

@@ -25,6 +25,9 @@ fn main() {
     if let Some(v) = env("MAX_STRETCH") {
         opts.charts.max_stretch = v;
     }
+    if let Some(v) = env("ATLAS_L2") {
+        opts.charts.merge_atlas_l2 = v;
+    }
     if let Some(v) = env("RATE") {
         opts.charts.stretch_per_seam = v;
     }

@@ -221,6 +221,12 @@ pub struct AtlasStats {
     pub flipped_triangles: usize,
     /// Charts wound clockwise (only input islands of a repack can be).
     pub mirrored_charts: usize,
+    /// 3D length of the UV-seam edges over that of all mesh edges ([`stats::seam_ratio`]).
+    pub seam_ratio: f64,
+    /// Vertices of the input mesh.
+    pub input_vertices: usize,
+    /// Vertices of the output mesh (the input's split along seams, duplicates joined).
+    pub output_vertices: usize,
     /// Repairs.
     pub repairs: Repairs,
     /// Chart pairs merged after flattening ([`merge`]).
@@ -349,7 +355,9 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
                 max_linf: options.charts.max_stretch,
                 min_fill: options.charts.merge_min_fill,
                 stretch_per_seam: options.charts.stretch_per_seam,
+                max_atlas_l2: options.charts.merge_atlas_l2,
                 max_side,
+                dominant_area: DOMINANT_CHART_AREA * mesh_area,
                 max_rounds: 64,
             };
             let mut counters = param::FlattenCounters::default();
@@ -357,8 +365,12 @@ pub fn generate(input: &AtlasInput, options: &AtlasOptions) -> Result<Atlas, Atl
             flat = merged;
             merged_charts = count;
         }
-        let limits =
-            strips::StripLimits { max_side, min_fill: STRIP_MIN_FILL, min_area: STRIP_MIN_AREA * mesh_area };
+        let limits = strips::StripLimits {
+            max_side,
+            min_fill: STRIP_MIN_FILL,
+            min_area: STRIP_MIN_AREA * mesh_area,
+            dominant_area: DOMINANT_CHART_AREA * mesh_area,
+        };
         let (cut, count) = strips::split_strips(&topo, flat, &limits);
         flat = cut;
         strip_cuts = count;
@@ -443,17 +455,17 @@ fn first_twins(input: &AtlasInput, weld: &[u32]) -> Vec<u32> {
 /// The fill assumed to estimate the atlas side (in chart units) from the charts' total area.
 const LARGE_CHART_FILL: f64 = 0.7;
 
-/// A chart whose minimum-area box has a longer side above this fraction of the estimated atlas
-/// side is turned to minimise that side instead.
-const LARGE_CHART_SIDE: f64 = 0.5;
+/// A chart holding at least this fraction of the total chart area sets the density by itself, so
+/// it is turned to the box with the shortest longer side rather than the smallest area.
+const DOMINANT_CHART_AREA: f64 = 0.5;
 
 /// No chart is merged (or left by segmentation) with a longer side above this fraction of the
 /// estimated atlas side: a long strip bounds the density of everything else.
 const MAX_CHART_SIDE: f64 = 0.6;
 
 /// Charts of at least [`STRIP_MIN_AREA`] of the mesh area that fill less than this of their
-/// minimum-area box are cut ([`strips`]).
-const STRIP_MIN_FILL: f64 = 0.25;
+/// minimum-area box (an L, an arc, a ring cut open) are cut ([`strips`]).
+const STRIP_MIN_FILL: f64 = 0.5;
 
 /// See [`STRIP_MIN_FILL`].
 const STRIP_MIN_AREA: f64 = 0.01;
@@ -466,37 +478,29 @@ fn assemble(
     flat: &[param::FlatChart],
     first_twin: &[u32],
 ) -> Result<Atlas, AtlasError> {
-    let total_area: f64 = flat
-        .iter()
-        .map(|c| {
-            c.tris
-                .iter()
-                .map(|t| {
-                    0.5 * validate::signed_area2(
-                        c.uv[t[0] as usize],
-                        c.uv[t[1] as usize],
-                        c.uv[t[2] as usize],
-                    )
+    let chart_area = |c: &param::FlatChart| {
+        c.tris
+            .iter()
+            .map(|t| {
+                0.5 * validate::signed_area2(c.uv[t[0] as usize], c.uv[t[1] as usize], c.uv[t[2] as usize])
                     .abs()
-                })
-                .sum::<f64>()
-        })
-        .sum();
+            })
+            .sum::<f64>()
+    };
+    let total_area: f64 = flat.iter().map(chart_area).sum();
     // Turn every chart to its minimum-area box (degenerate charts already lie on an axis), except
-    // a chart whose box would span much of the atlas: its longer side bounds the density, so it
-    // is turned to the box with the shortest longer side instead.
-    let atlas_side = (total_area / LARGE_CHART_FILL).sqrt();
+    // a dominant chart: its longer side bounds the density, so it gets the box whose longer side
+    // is shortest (for smaller charts the smaller box packs better).
     let pack_charts: Vec<pack::PackChart> = flat
         .par_iter()
         .map(|c| {
             let angle = if c.kind == ChartKind::Degenerate {
                 0.0
             } else {
-                let angle = orient::min_area_rotation(&c.uv);
-                if orient::longer_side(&c.uv, angle) > LARGE_CHART_SIDE * atlas_side {
+                if chart_area(c) >= DOMINANT_CHART_AREA * total_area {
                     orient::min_side_rotation(&c.uv)
                 } else {
-                    angle
+                    orient::min_area_rotation(&c.uv)
                 }
             };
             let (s, co) = angle.sin_cos();

@@ -19,13 +19,20 @@ pub fn lscm(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], pins: [us
     let mut fixed = vec![false; positions.len()];
     fixed[pins[0]] = true;
     fixed[pins[1]] = true;
-    lscm_fixed(positions, tris, initial, &fixed)
+    lscm_fixed(positions, tris, initial, &fixed, None)
 }
 
 /// LSCM with every vertex marked in `fixed` held at its `initial` position (at least two, or the
 /// map is defined only up to a similarity). Triangles with all three corners fixed drop out, so
-/// relaxing a small region of a large chart costs in proportion to the region.
-pub fn lscm_fixed(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], fixed: &[bool]) -> Vec<DVec2> {
+/// relaxing a small region of a large chart costs in proportion to the region. `max_iterations`
+/// caps the solver (a start close to the solution needs few; the result is validated anyway).
+pub fn lscm_fixed(
+    positions: &[DVec3],
+    tris: &[[u32; 3]],
+    initial: &[DVec2],
+    fixed: &[bool],
+    max_iterations: Option<usize>,
+) -> Vec<DVec2> {
     let n = positions.len();
     // dof index: u_i = i, v_i = n + i; free dofs are renumbered, pinned ones carry values.
     let mut free = vec![u32::MAX; 2 * n];
@@ -110,7 +117,7 @@ pub fn lscm_fixed(positions: &[DVec3], tris: &[[u32; 3]], initial: &[DVec2], fix
     }
     let a = Csr::from_triplets(nfree as usize, triplets);
     let max_iter = 200 + 20 * ((nfree / 2 + 2) as f64).sqrt() as usize;
-    conjugate_gradient(&a, &rhs, &mut x, 1e-10, max_iter.min(20_000));
+    conjugate_gradient(&a, &rhs, &mut x, 1e-10, max_iterations.unwrap_or(max_iter).min(max_iter).min(20_000));
     for i in 0..n {
         if free[i] != u32::MAX {
             out[i] = DVec2::new(x[free[i] as usize], x[free[n + i] as usize]);

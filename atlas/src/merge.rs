@@ -19,6 +19,7 @@ use crate::chart::ChartMesh;
 use crate::orient;
 use crate::param::{flatten_disk, ChartKind, FlatChart, FlattenCounters};
 use crate::stats::{stretch, Stretch};
+use crate::strips::is_too_long;
 use crate::topology::{Topology, NONE};
 use crate::validate::signed_area2;
 use glam::{DVec2, DVec3};
@@ -38,8 +39,13 @@ pub struct MergeLimits {
     /// Exchange rate of stretch for seams: a merge is kept only if the rise it causes in the
     /// atlas's L2² is at most this times the fall in its seam ratio.
     pub stretch_per_seam: f64,
-    /// Largest longer side of a merged chart's box at its best orientation (input units).
+    /// Merges stop short of raising the atlas's area-weighted L2 above this.
+    pub max_atlas_l2: f64,
+    /// A merged chart may not be too long for this longer side (input units,
+    /// [`crate::strips::is_too_long`]).
     pub max_side: f64,
+    /// See [`crate::strips::is_too_long`] (input units²).
+    pub dominant_area: f64,
     /// Upper bound on merge rounds.
     pub max_rounds: usize,
 }
@@ -117,6 +123,17 @@ pub fn merge_charts(
             totals.edge_length += if topo.adjacent[f][k] == NONE { l } else { 0.5 * l };
         }
     }
+    // Σ A·(L2² − 1) over the charts, kept within the atlas's L2 bound.
+    let mut excess_total: f64 = slots
+        .iter()
+        .flatten()
+        .filter(|c| c.kind != ChartKind::Degenerate)
+        .map(|c| {
+            let s = chart_stretch(topo, c);
+            c.faces.iter().map(|&f| topo.areas[f as usize]).sum::<f64>() * (s.l2 * s.l2 - 1.0)
+        })
+        .sum();
+    let excess_budget = limits.max_atlas_l2 * limits.max_atlas_l2 - 1.0;
     let mut merges = 0;
     for _round in 0..limits.max_rounds {
         // Shared (soft) boundary per chart pair and perimeter per chart.
@@ -168,7 +185,7 @@ pub fn merge_charts(
             break;
         }
         let slots_ref = &slots;
-        let results: Vec<(Option<FlatChart>, FlattenCounters)> = pairs
+        let results: Vec<(Option<(FlatChart, f64)>, FlattenCounters)> = pairs
             .par_iter()
             .map(|&(c, d, shared)| {
                 let (a, b) = (
@@ -184,8 +201,11 @@ pub fn merge_charts(
         for (&(c, d, _), (merged, cnt)) in pairs.iter().zip(results) {
             counters.flipped += cnt.flipped;
             counters.overlapping += cnt.overlapping;
+            // The atlas-wide bound, in the matching's order (deterministic).
+            let merged = merged.filter(|(_, rise)| (excess_total + rise) / totals.area <= excess_budget);
             match merged {
-                Some(m) => {
+                Some((m, rise)) => {
+                    excess_total += rise;
                     for &f in &m.faces {
                         chart_of[f as usize] = c;
                     }
@@ -216,7 +236,7 @@ fn try_merge(
     totals: Totals,
     limits: &MergeLimits,
     counters: &mut FlattenCounters,
-) -> Option<FlatChart> {
+) -> Option<(FlatChart, f64)> {
     let mut faces = a.faces.clone();
     faces.extend_from_slice(&b.faces);
     faces.sort_unstable();
@@ -226,23 +246,33 @@ fn try_merge(
     }
     let start = aligned_start(&mesh, a, b);
     let held = start.as_ref().map(|_| held_vertices(&mesh, a, b));
-    let (uv, kind) = flatten_disk(topo, &mesh, start.as_deref().zip(held.as_deref()), counters)?;
-    let merged = FlatChart { faces: mesh.faces, tris: mesh.tris, uv, kind };
-    let s = chart_stretch(topo, &merged);
-    if !(s.l2 <= limits.max_l2 && s.linf <= limits.max_linf) {
-        return None;
-    }
     // Σ A·(L2² − 1) of a chart at its own area scale: its share of the atlas's L2² − 1.
     let excess = |c: &FlatChart, s: Stretch| {
         let area: f64 = c.faces.iter().map(|&f| topo.areas[f as usize]).sum();
         area * (s.l2 * s.l2 - 1.0)
     };
-    let rise = (excess(&merged, s) - excess(a, chart_stretch(topo, a)) - excess(b, chart_stretch(topo, b)))
-        / totals.area;
-    if rise > limits.stretch_per_seam * shared / totals.edge_length {
-        return None;
+    let parts = excess(a, chart_stretch(topo, a)) + excess(b, chart_stretch(topo, b));
+    let rise = |c: &FlatChart| excess(c, chart_stretch(topo, c)) - parts;
+    let within = |c: &FlatChart| {
+        let s = chart_stretch(topo, c);
+        let rise = (excess(c, s) - parts) / totals.area;
+        s.l2 <= limits.max_l2
+            && s.linf <= limits.max_linf
+            && rise <= limits.stretch_per_seam * shared / totals.edge_length
+    };
+    let mut flatten = |held: Option<&[bool]>| {
+        flatten_disk(topo, &mesh, start.as_deref().map(|s| (s, held.unwrap_or(&[]))), counters)
+            .map(|(uv, kind)| FlatChart { faces: mesh.faces.clone(), tris: mesh.tris.clone(), uv, kind })
+    };
+    // The seam band first; a union of moderate size that misses the bounds gets a full LSCM
+    // (from the same start), which spreads the distortion over the whole chart.
+    let mut merged = flatten(held.as_deref()).filter(|m| within(m));
+    if merged.is_none() && held.is_some() && mesh.faces.len() <= FULL_RELAX_FACES {
+        merged = flatten(None).filter(|m| within(m));
     }
-    if orient::longer_side(&merged.uv, orient::min_side_rotation(&merged.uv)) > limits.max_side {
+    let merged = merged?;
+    let merged_area: f64 = merged.faces.iter().map(|&f| topo.areas[f as usize]).sum();
+    if is_too_long(&merged.uv, merged_area, limits.max_side, limits.dominant_area) {
         return None;
     }
     let (area, bbox) = box_fill(&merged);
@@ -253,7 +283,8 @@ fn try_merge(
             return None;
         }
     }
-    Some(merged)
+    let rise = rise(&merged);
+    Some((merged, rise))
 }
 
 /// The maps of `a` and `b` laid side by side as a start for the union's LSCM: `b` moved by the
@@ -319,6 +350,9 @@ fn aligned_start(mesh: &ChartMesh, a: &FlatChart, b: &FlatChart) -> Option<Vec<D
         .collect();
     start.iter().all(|p| p.is_finite()).then_some(start)
 }
+
+/// Unions of at most this many faces whose seam-band map misses the bounds get a full LSCM.
+const FULL_RELAX_FACES: usize = 1500;
 
 /// Rings around the seam relaxed when two charts merge.
 const RELAX_RINGS: usize = 4;

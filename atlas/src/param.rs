@@ -19,6 +19,9 @@ use crate::topology::Topology;
 use crate::validate::{count_overlaps, orientation_ok, signed_area2};
 use glam::{DVec2, DVec3};
 
+/// Solver iterations for an LSCM started from a near solution (a merge's aligned parts).
+const WARM_ITERATIONS: usize = 300;
+
 /// How a chart was flattened.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ChartKind {
@@ -167,7 +170,13 @@ pub fn flatten_disk(
         let held = start.map(|s| s.1).filter(|f| f.iter().filter(|&&x| x).count() >= 2);
         if pin_lo != pin_hi || held.is_some() {
             let mut uv = match held {
-                Some(fixed) => lscm_fixed(&mesh.positions, &mesh.tris, initial, fixed),
+                Some(fixed) => lscm_fixed(&mesh.positions, &mesh.tris, initial, fixed, Some(WARM_ITERATIONS)),
+                None if start.is_some() => {
+                    let mut fixed = vec![false; mesh.positions.len()];
+                    fixed[pin_lo] = true;
+                    fixed[pin_hi] = true;
+                    lscm_fixed(&mesh.positions, &mesh.tris, initial, &fixed, Some(WARM_ITERATIONS))
+                }
                 None => lscm(&mesh.positions, &mesh.tris, initial, [pin_lo, pin_hi]),
             };
             if uv.iter().all(|p| p.is_finite()) {

@@ -56,6 +56,8 @@ pub struct ChartOptions {
     /// A merge is kept only if the rise in the atlas's L2² it causes is at most this times the
     /// fall in the seam ratio (seam length over all edge length).
     pub stretch_per_seam: f64,
+    /// Merging stops short of raising the whole atlas's L2 stretch above this.
+    pub merge_atlas_l2: f64,
     /// Largest L∞ stretch (worst triangle) a merged chart may have.
     pub max_stretch: f64,
     /// A merged chart fills at least this fraction of its minimum-area box, or as much as its
@@ -78,6 +80,7 @@ impl Default for ChartOptions {
             merge_fraction: 0.25,
             merge_max_l2: 1.01,
             stretch_per_seam: 0.4,
+            merge_atlas_l2: 1.004,
             max_stretch: 1.5,
             merge_min_fill: 0.5,
         }

@@ -8,7 +8,10 @@
 //!   `linf = s·max Γ`, with `s = √(Σ A_uv / Σ A₃)` so an isometry of any scale gives 1 — the same
 //!   definition as `shared/tools/atlas_metrics.py`, which it is checked against in the tests;
 //! * per chart: triangles wound against the chart majority, overlapping triangle pairs, and
-//!   clockwise (mirrored) charts.
+//!   clockwise (mirrored) charts;
+//! * seam ratio: the 3D length of seam edges over that of all mesh edges, a seam edge being a mesh
+//!   edge (two welded 3D vertices) of two or more triangles that do not all carry the same UVs at
+//!   its ends (open borders are edges, not seams) — `seams.length_ratio` of `atlas_metrics.py`.
 //!
 //! Triangles with zero UV area (`2|A| ≤ 1e-12 × longest UV edge²`) are left out, as the metric does.
 //! Cost: O(T) plus the per-chart overlap grids.
@@ -16,6 +19,7 @@
 use crate::validate::{count_overlaps, signed_area2};
 use crate::{Atlas, AtlasStats};
 use glam::{DVec2, DVec3};
+use std::collections::HashMap;
 
 /// Area-weighted L2 and maximum L∞ stretch.
 #[derive(Clone, Copy, Debug, Default)]
@@ -55,6 +59,61 @@ pub fn stretch(uv: &[[DVec2; 3]], pos: &[[DVec3; 3]]) -> Stretch {
     }
     let s = (sum_auv / sum_a3).sqrt();
     Stretch { l2: s * (sum_l2 / sum_a3).sqrt(), linf: s * max_g }
+}
+
+/// The seam ratio of an atlas (see the module docs): welded by bit-identical input position
+/// (`-0.0 == 0.0`), UVs compared bit for bit.
+pub fn seam_ratio(atlas: &Atlas, positions: &[[f32; 3]]) -> f64 {
+    let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut id_of = vec![u32::MAX; positions.len()];
+    let mut pos_id = |xref: u32| {
+        let i = xref as usize;
+        if id_of[i] == u32::MAX {
+            let key = positions[i].map(|c| (c + 0.0).to_bits());
+            let next = weld.len() as u32;
+            id_of[i] = *weld.entry(key).or_insert(next);
+        }
+        id_of[i]
+    };
+    // Per mesh edge: the UVs (bits) at its lower and upper end first seen, whether another
+    // triangle differed, how many triangles, and its length.
+    struct Edge {
+        uv: [u32; 4],
+        differs: bool,
+        count: u32,
+        length: f64,
+    }
+    let mut edges: HashMap<(u32, u32), Edge> = HashMap::with_capacity(atlas.indices.len() * 2);
+    for tri in &atlas.indices {
+        for k in 0..3 {
+            let (va, vb) = (atlas.vertices[tri[k] as usize], atlas.vertices[tri[(k + 1) % 3] as usize]);
+            let (pa, pb) = (pos_id(va.xref), pos_id(vb.xref));
+            if pa == pb {
+                continue;
+            }
+            let (lo, hi) = if pa < pb { (va, vb) } else { (vb, va) };
+            let uv = [lo.uv[0], lo.uv[1], hi.uv[0], hi.uv[1]].map(|c| (c + 0.0).to_bits());
+            let e = edges.entry((pa.min(pb), pa.max(pb))).or_insert_with(|| {
+                let (a, b) = (positions[va.xref as usize], positions[vb.xref as usize]);
+                let d = DVec3::new((a[0] - b[0]) as f64, (a[1] - b[1]) as f64, (a[2] - b[2]) as f64);
+                Edge { uv, differs: false, count: 0, length: d.length() }
+            });
+            e.count += 1;
+            e.differs |= e.uv != uv;
+        }
+    }
+    let (mut seam, mut total) = (0.0, 0.0);
+    for e in edges.values() {
+        total += e.length;
+        if e.count >= 2 && e.differs {
+            seam += e.length;
+        }
+    }
+    if total > 0.0 {
+        seam / total
+    } else {
+        0.0
+    }
 }
 
 /// Measures an atlas against the input positions.
@@ -123,6 +182,9 @@ pub fn measure_charts(atlas: &Atlas, positions: &[[f32; 3]]) -> (AtlasStats, Vec
         overlapping_pairs: overlapping,
         flipped_triangles: flipped,
         mirrored_charts: mirrored,
+        seam_ratio: seam_ratio(atlas, positions),
+        input_vertices: positions.len(),
+        output_vertices: atlas.vertices.len(),
         ..AtlasStats::default()
     };
     (stats, overlapping_charts)

@@ -1,7 +1,8 @@
 //! Splitting flattened charts that would pack badly: long strips and thin arcs.
 //!
-//! A chart whose box (at its best orientation, [`crate::orient::min_side_rotation`]) has a longer
-//! side above `max_side`, or a large chart that fills less than `min_fill` of its minimum-area box,
+//! A chart that is too long (a box, at its best orientation [`crate::orient::min_side_rotation`],
+//! with a longer side above `max_side`; for a dominant chart only if it is also twice as long as
+//! wide, [`is_too_long`]), or a large chart that fills less than `min_fill` of its minimum-area box,
 //! bounds the density of the whole atlas or wastes the box's empty part. Such a chart is cut
 //! across its long axis where the cut is shortest: the faces are ordered by their centroid along
 //! the axis of the box's longer side, and of the cuts through the middle 70 % of that extent the
@@ -19,6 +20,25 @@ use std::collections::HashMap;
 /// Cut positions tried along the long axis.
 const CUTS: usize = 33;
 
+/// A strip's minimum-area box is at least this many times as long as it is wide.
+const STRIP_ASPECT: f64 = 2.0;
+
+/// Whether a chart with these UVs (input units, area `area`) is too long: its box at the best
+/// orientation has a longer side above `max_side`, and either the chart is not dominant (below
+/// `dominant_area`: it would bound the density of all the others) or its minimum-area box is at
+/// least [`STRIP_ASPECT`] times as long as wide (a dominant compact chart is left whole: it fills
+/// the square well on its own).
+pub fn is_too_long(uv: &[DVec2], area: f64, max_side: f64, dominant_area: f64) -> bool {
+    if orient::longer_side(uv, orient::min_side_rotation(uv)) <= max_side {
+        return false;
+    }
+    if area < dominant_area {
+        return true;
+    }
+    let (w, h) = orient::extent(uv, orient::min_area_rotation(uv));
+    w.max(h) >= STRIP_ASPECT * w.min(h)
+}
+
 /// When a chart must be cut.
 #[derive(Clone, Copy, Debug)]
 pub struct StripLimits {
@@ -28,6 +48,9 @@ pub struct StripLimits {
     pub min_fill: f64,
     /// See `min_fill` (input units²).
     pub min_area: f64,
+    /// Charts of at least this area are cut for length only when they are elongated
+    /// ([`is_too_long`]).
+    pub dominant_area: f64,
 }
 
 /// Cuts every chart of `charts` that packs badly (see the module docs); returns the charts and
@@ -61,8 +84,7 @@ fn cut(topo: &Topology, c: &FlatChart, limits: &StripLimits) -> Option<Vec<FlatC
         .iter()
         .map(|t| 0.5 * signed_area2(c.uv[t[0] as usize], c.uv[t[1] as usize], c.uv[t[2] as usize]).abs())
         .sum();
-    let side_angle = orient::min_side_rotation(&c.uv);
-    let too_long = orient::longer_side(&c.uv, side_angle) > limits.max_side;
+    let too_long = is_too_long(&c.uv, area, limits.max_side, limits.dominant_area);
     let area_angle = orient::min_area_rotation(&c.uv);
     let (w, h) = orient::extent(&c.uv, area_angle);
     let too_empty = area >= limits.min_area && area < limits.min_fill * w * h;

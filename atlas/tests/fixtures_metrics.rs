@@ -56,6 +56,9 @@ fn check_mesh(name: &str) {
         (get("utilization.uv_area_over_unit_square") - atlas.stats.utilization).abs() < 1e-3,
         "{name}: util agrees"
     );
+    // The library's seam ratio is the metric's, exactly up to summation order.
+    assert!((get("seams.length_ratio") - atlas.stats.seam_ratio).abs() < 1e-6, "{name}: seam ratio agrees");
+    assert_eq!(atlas.stats.output_vertices, atlas.vertices.len(), "{name}: output vertices");
 }
 
 #[test]

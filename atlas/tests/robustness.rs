@@ -263,3 +263,79 @@ fn sphere_charts_are_disks() {
         assert!(chart_is_disk(&atlas, &p, c), "chart {c} is not a disk");
     }
 }
+
+/// An `nx` × `ny` grid over [0, w] × [0, h], bent round the y axis by `bend` radians in all.
+fn sheet(nx: u32, ny: u32, w: f32, h: f32, bend: f32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+    let mut p = Vec::new();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let x = w * i as f32 / nx as f32;
+            let y = h * j as f32 / ny as f32;
+            if bend > 0.0 {
+                let r = w / bend;
+                let a = x / r;
+                p.push([r * a.sin(), y, r * (1.0 - a.cos())]);
+            } else {
+                p.push([x, y, 0.0]);
+            }
+        }
+    }
+    let mut t = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let a = j * (nx + 1) + i;
+            t.push([a, a + 1, a + nx + 2]);
+            t.push([a, a + nx + 2, a + nx + 1]);
+        }
+    }
+    (p, t)
+}
+
+#[test]
+fn a_developable_sheet_merges_into_few_charts_within_the_stretch_bound() {
+    // Half a cylinder: its normals span 180°, so the normal-cone segmentation cuts it into
+    // several charts, but it unrolls without stretch, so merging joins them again.
+    let (p, t) = sheet(60, 20, 3.0, 1.0, std::f32::consts::PI);
+    let merged = run(&p, &t, &AtlasOptions::default());
+    let mut unmerged_options = AtlasOptions::default();
+    unmerged_options.charts.merge_max_l2 = 0.0;
+    let unmerged = run(&p, &t, &unmerged_options);
+    assert!(unmerged.stats.charts >= 4, "segmentation alone: {} charts", unmerged.stats.charts);
+    assert!(merged.stats.charts < unmerged.stats.charts, "{} charts", merged.stats.charts);
+    assert!(merged.stats.merged_charts > 0);
+    assert!(merged.stats.seam_ratio < unmerged.stats.seam_ratio);
+    assert!(merged.vertices.len() < unmerged.vertices.len());
+    assert!(merged.stats.stretch.l2 <= 1.004 + 1e-9, "L2 {}", merged.stats.stretch.l2);
+    assert!(merged.stats.stretch.linf <= 1.5 + 1e-6, "L∞ {}", merged.stats.stretch.linf);
+}
+
+#[test]
+fn a_long_flat_strip_is_cut_to_fit_the_square() {
+    // 40 : 1: as one chart it covers at most 1/40 of the square.
+    let (p, t) = sheet(200, 5, 40.0, 1.0, 0.0);
+    let atlas = run(&p, &t, &AtlasOptions::default());
+    assert!(atlas.stats.strip_cuts > 0 && atlas.stats.charts >= 4, "{} charts", atlas.stats.charts);
+    assert!(atlas.stats.utilization > 0.3, "utilization {}", atlas.stats.utilization);
+    for c in 0..atlas.stats.charts as u32 {
+        assert!(chart_is_disk(&atlas, &p, c), "chart {c} is not a disk");
+    }
+}
+
+#[test]
+fn duplicate_vertices_inside_a_chart_become_one() {
+    // A square whose two triangles do not share vertex indices, only positions.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let t = [[0, 1, 2], [3, 4, 5]];
+    let atlas = run(&p, &t, &AtlasOptions::default());
+    assert_eq!(atlas.stats.charts, 1);
+    assert_eq!(atlas.vertices.len(), 4, "{:?}", atlas.vertices);
+    assert_eq!(atlas.stats.seam_ratio, 0.0);
+    assert_eq!((atlas.stats.input_vertices, atlas.stats.output_vertices), (6, 4));
+}

@@ -96,6 +96,22 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
     let t = String::from_utf8_lossy(&o.stdout);
     let row = t.lines().find(|l| l.contains("atlas.min_padding")).unwrap();
     assert!(row.contains(">= 40") && row.ends_with("FAIL") && !row.contains("not measured"), "{t}");
+    // Seam ratio and vertex count are reported and gated.
+    let seams = report["atlas"]["seam_ratio"].as_f64().unwrap();
+    let ratio = report["atlas"]["vertex_ratio"].as_f64().unwrap();
+    assert!(seams > 0.0 && seams < 1.0 && ratio >= 1.0, "{:#}", report["atlas"]);
+    assert!(report["atlas"]["vertices"].as_u64().unwrap() > 0, "{:#}", report["atlas"]);
+    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_seam_ratio=1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_seam_ratio=0"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .any(|l| l.contains("atlas.max_seam_ratio") && l.ends_with("FAIL")));
+    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_vertex_ratio=1.0"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = run_in(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_vertex_ratio=100"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let o = run_in(&dir, &["check", "a/crate/report.json", "--gate", "textures.min_psnr=99"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("textures.min_psnr"));

@@ -494,6 +494,8 @@ fn resolve_gates(g: schema::GatesLayer, file: &Path) -> Result<Gates, Error> {
             min_utilization: ga.min_utilization,
             max_stretch: ga.max_stretch,
             min_padding: ga.min_padding,
+            max_seam_ratio: ga.max_seam_ratio,
+            max_vertex_ratio: ga.max_vertex_ratio,
         },
         maps: MapGates { max_nan: gm.max_nan.unwrap_or(0), max_miss_percent: gm.max_miss_percent },
         textures: TextureGates {

@@ -228,6 +228,12 @@ pub struct AtlasGates {
     /// Least padding in texels.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_padding: Option<u32>,
+    /// Largest seam ratio.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_seam_ratio: Option<f32>,
+    /// Largest output/input vertex ratio.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_vertex_ratio: Option<f32>,
 }
 
 /// Resolved `[gates.maps]`.

@@ -304,6 +304,12 @@ pub struct AtlasGates {
     pub max_stretch: Option<f32>,
     /// Least padding in texels between charts and to the border.
     pub min_padding: Option<u32>,
+    /// Largest seam ratio (UV-seam edge length over all edge length).
+    #[serde(deserialize_with = "unit_f32", default)]
+    pub max_seam_ratio: Option<f32>,
+    /// Largest ratio of output to input vertices.
+    #[serde(deserialize_with = "positive_f32", default)]
+    pub max_vertex_ratio: Option<f32>,
 }
 
 /// `[gates.maps]`.

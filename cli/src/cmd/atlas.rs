@@ -64,12 +64,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let s = &summary.stats;
     args.common.finish(&summary.report, || {
         println!(
-        "kiln atlas: {}: {} charts, utilization {:.3} at {}², L2 stretch {:.4}, {} overlaps, {:.2} s -> {}",
+        "kiln atlas: {}: {} charts, utilization {:.3} at {}², L2 stretch {:.4}, seam ratio {:.3}, {} vertices ({:.2}× input), {} overlaps, {:.2} s -> {}",
         args.mesh.display(),
         s.charts,
         s.utilization,
         summary.resolution,
         s.stretch.l2,
+        s.seam_ratio,
+        s.output_vertices,
+        s.output_vertices as f64 / s.input_vertices.max(1) as f64,
         s.overlapping_pairs,
         s.timings.total_s,
             args.output.display()
