@@ -1,14 +1,18 @@
 //! Benchmark (not a test): every fixture mesh through kiln-atlas and the PyPI xatlas in the same run,
-//! at 1024² with 4 texels of padding, both measured by `../shared/tools/atlas_metrics.py`
-//! (xatlas on its own W × H atlas). Prints a Markdown table for BENCHMARKS.md and writes an SVG of
-//! wall time against utilization over kiln's chart-flatness setting (`max_normal_deviation`).
+//! at 1024² with 4 texels of padding, both measured by `../shared/tools/atlas_metrics.py` at 1024²
+//! (as the issue targets are stated; xatlas squeezes its W × H atlas into the square). Prints a
+//! Markdown table for BENCHMARKS.md (utilization, L2/L∞ stretch, seam ratio, output vertices,
+//! charts, time) and writes an SVG of mean seam ratio against mean utilization, one point per
+//! setting of kiln's seam/stretch exchange rate (`stretch_per_seam`; 0 = no merging) and one for
+//! xatlas, each labelled with its mean L2 stretch. Mesh arguments are fixture names or OBJ paths
+//! (e.g. the meshes `benches/atlas_meshes.py` generates).
 //!
 //! Times: each side runs `--repeat` times (default 3; xatlas stops repeating after a run over
 //! 10 s) and the table shows the best wall time of `generate` and the least CPU time (all
 //! threads), since the machine is shared and a single run can be stretched several-fold by other
 //! jobs; the speed-up is the ratio of the best wall times from the same run.
 //!
-//! `cargo run --release -p kiln-atlas --example atlas_bench -- [--svg benches/atlas.svg] [--skip-xatlas] [--repeat N] [mesh ...]`
+//! `cargo run --release -p kiln-atlas --example atlas_bench -- [--svg benches/atlas.svg] [--skip-xatlas] [--repeat N] [mesh|file.obj ...]`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -28,6 +32,8 @@ struct Row {
     cpu: f64,
     overlaps: f64,
     mirrored: f64,
+    seams: f64,
+    vertices: f64,
 }
 
 /// CPU time of this process so far (seconds, all threads): the sum of the per-thread run times in
@@ -42,7 +48,13 @@ fn cpu_seconds() -> f64 {
     ns as f64 * 1e-9
 }
 
-fn measure(python: &std::path::Path, path: &std::path::Path, res: &str, (seconds, cpu): (f64, f64)) -> Row {
+fn measure(
+    python: &std::path::Path,
+    path: &std::path::Path,
+    res: &str,
+    (seconds, cpu): (f64, f64),
+    vertices: f64,
+) -> Row {
     let m = common::metrics_at(python, path, res, 4);
     let f = |a: &str, b: &str| m[a][b].as_f64().unwrap_or(f64::NAN);
     Row {
@@ -54,6 +66,8 @@ fn measure(python: &std::path::Path, path: &std::path::Path, res: &str, (seconds
         cpu,
         overlaps: f("overlap", "triangle_pairs_same_chart") + f("overlap", "triangle_pairs_cross_chart"),
         mirrored: m["charts_mirrored"].as_f64().unwrap_or(f64::NAN),
+        seams: f("seams", "length_ratio"),
+        vertices,
     }
 }
 
@@ -82,13 +96,15 @@ fn main() {
     let tmp = std::env::temp_dir().join(format!("kiln-atlas-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     let mut table = String::from(
-        "| mesh | tris | kiln s | xatlas s | speed-up | kiln CPU s | xatlas CPU s | kiln util | xatlas util | kiln L2 | xatlas L2 | kiln L∞ | xatlas L∞ | kiln charts | xatlas charts | kiln overlaps / mirrored | xatlas overlaps / mirrored |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| mesh | tris | kiln s | xatlas s | kiln CPU s | xatlas CPU s | kiln util | xatlas util | kiln L2 | xatlas L2 | kiln L∞ | xatlas L∞ | kiln seam ratio | xatlas seam ratio | kiln vertices | xatlas vertices | kiln charts | xatlas charts | kiln overlaps / mirrored | xatlas overlaps / mirrored |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    let mut sweep: Vec<(f64, f64, f64)> = Vec::new(); // (deviation, total seconds, mean util)
-    let deviations = [0.05, 0.1, 0.2, 0.35, 0.5];
-    let mut per_dev: Vec<(f64, f64, usize)> = vec![(0.0, 0.0, 0); deviations.len()];
+    // Per setting of `stretch_per_seam` (0 = no merging): sums of utilization, seam ratio, L2.
+    let rates = [0.0, 0.1, 0.4, 1.0];
+    let mut per_rate: Vec<[f64; 3]> = vec![[0.0; 3]; rates.len()];
+    let mut xatlas_sum = [0.0; 3];
     for name in &meshes {
-        let src = dir.join(format!("{name}.obj"));
+        let src = if name.ends_with(".obj") { PathBuf::from(name) } else { dir.join(format!("{name}.obj")) };
+        let name = src.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         let mesh = common::load_obj(&src);
         let input =
             AtlasInput { positions: &mesh.positions, indices: &mesh.indices, normals: None, uvs: None };
@@ -104,12 +120,12 @@ fn main() {
         let atlas = atlas.expect("one run");
         let kobj = tmp.join(format!("{name}.kiln.obj"));
         common::write_obj(&kobj, &mesh.positions, &atlas);
-        let k = measure(&python, &kobj, "1024", (ks, kc));
+        let k = measure(&python, &kobj, "1024", (ks, kc), atlas.vertices.len() as f64);
         let x = if skip_xatlas {
             None
         } else {
             let xobj = tmp.join(format!("{name}.xatlas.obj"));
-            let (mut xs, mut xc, mut res) = (f64::INFINITY, f64::INFINITY, String::new());
+            let (mut xs, mut xc, mut xv) = (f64::INFINITY, f64::INFINITY, f64::NAN);
             for _ in 0..repeat {
                 let out = Command::new(&python)
                     .arg("-c")
@@ -119,7 +135,7 @@ fn main() {
                     .output()
                     .expect("xatlas");
                 let info: serde_json::Value = serde_json::from_slice(&out.stdout).expect("xatlas JSON");
-                res = format!("{}x{}", info["width"], info["height"]);
+                xv = info["vertices"].as_f64().unwrap_or(f64::NAN);
                 let s = info["seconds"].as_f64().unwrap_or(f64::NAN);
                 xs = xs.min(s);
                 xc = xc.min(info["cpu_seconds"].as_f64().unwrap_or(f64::NAN));
@@ -127,18 +143,17 @@ fn main() {
                     break;
                 }
             }
-            Some(measure(&python, &xobj, &res, (xs, xc)))
+            Some(measure(&python, &xobj, "1024", (xs, xc), xv))
         };
         let xs = |f: fn(&Row) -> f64, digits: usize| {
             x.as_ref().map_or("-".to_string(), |r| format!("{:.*}", digits, f(r)))
         };
         writeln!(
             table,
-            "| {name} | {} | {:.3} | {} | {} | {:.3} | {} | {:.3} | {} | {:.4} | {} | {:.2} | {} | {} | {} | {} / {} | {} |",
+            "| {name} | {} | {:.3} | {} | {:.3} | {} | {:.3} | {} | {:.4} | {} | {:.2} | {} | {:.3} | {} | {} | {} | {} | {} | {} / {} | {} |",
             mesh.indices.len(),
             k.seconds,
             xs(|r| r.seconds, 3),
-            x.as_ref().map_or("-".to_string(), |r| format!("{:.2}×", r.seconds / k.seconds)),
             k.cpu,
             xs(|r| r.cpu, 3),
             k.util,
@@ -147,6 +162,10 @@ fn main() {
             xs(|r| r.l2, 4),
             k.linf,
             xs(|r| r.linf, 2),
+            k.seams,
+            xs(|r| r.seams, 3),
+            k.vertices,
+            xs(|r| r.vertices, 0),
             k.charts,
             xs(|r| r.charts, 0),
             k.overlaps,
@@ -161,59 +180,83 @@ fn main() {
             xs(|r| r.seconds, 3),
             k.util
         );
-        for (i, &dev) in deviations.iter().enumerate() {
+        if let Some(x) = &x {
+            xatlas_sum[0] += x.util;
+            xatlas_sum[1] += x.seams;
+            xatlas_sum[2] += x.l2;
+        }
+        for (i, &rate) in rates.iter().enumerate() {
             let mut o = AtlasOptions::default();
-            o.charts.max_normal_deviation = dev;
-            let t = Instant::now();
+            if rate == 0.0 {
+                o.charts.merge_max_l2 = 0.0;
+            } else {
+                o.charts.stretch_per_seam = rate;
+            }
             let a = generate(&input, &o).expect("atlas");
-            per_dev[i].0 += t.elapsed().as_secs_f64();
-            per_dev[i].1 += a.stats.utilization;
-            per_dev[i].2 += 1;
+            per_rate[i][0] += a.stats.utilization;
+            per_rate[i][1] += a.stats.seam_ratio;
+            per_rate[i][2] += a.stats.stretch.l2;
         }
     }
-    for (i, &dev) in deviations.iter().enumerate() {
-        sweep.push((dev, per_dev[i].0, per_dev[i].1 / per_dev[i].2.max(1) as f64));
+    let n = meshes.len().max(1) as f64;
+    let mut points: Vec<(String, [f64; 3])> =
+        rates.iter().zip(&per_rate).map(|(r, s)| (format!("kiln {r}"), s.map(|v| v / n))).collect();
+    if !skip_xatlas {
+        points.push(("xatlas".to_string(), xatlas_sum.map(|v| v / n)));
     }
     println!("{table}");
-    println!("Quality sweep (sum of wall time over the meshes, mean utilization):\n");
-    println!("| max_normal_deviation | total s | mean util |\n|---|---|---|");
-    for (d, s, u) in &sweep {
-        println!("| {d} | {s:.2} | {u:.3} |");
+    println!("Seams against utilization and stretch (means over the meshes; kiln by `stretch_per_seam`, 0 = no merging):\n");
+    println!("| setting | mean util | mean seam ratio | mean L2 |\n|---|---|---|---|");
+    for (label, [u, s, l]) in &points {
+        println!("| {label} | {u:.3} | {s:.3} | {l:.4} |");
     }
     if let Some(path) = svg {
-        std::fs::write(&path, chart(&sweep)).expect("write svg");
+        std::fs::write(&path, chart(&points)).expect("write svg");
         eprintln!("wrote {}", path.display());
     }
     let _ = std::fs::remove_dir_all(&tmp);
 }
 
-/// A small scatter plot: total time (x) against mean utilization (y), one labelled point per setting.
-fn chart(points: &[(f64, f64, f64)]) -> String {
-    let (w, h, m) = (480.0, 320.0, 50.0);
-    let tmax = points.iter().map(|p| p.1).fold(0.0, f64::max) * 1.1;
+/// A small scatter plot: mean seam ratio (x) against mean utilization (y), one labelled point per
+/// setting, the label giving its mean L2 stretch.
+fn chart(points: &[(String, [f64; 3])]) -> String {
+    let (w, h, m) = (520.0, 340.0, 56.0);
+    let smax = points.iter().map(|p| p.1[1]).fold(0.0, f64::max) * 1.15;
     let (umin, umax) = (
-        points.iter().map(|p| p.2).fold(1.0, f64::min) - 0.02,
-        points.iter().map(|p| p.2).fold(0.0, f64::max) + 0.02,
+        points.iter().map(|p| p.1[0]).fold(1.0, f64::min) - 0.02,
+        points.iter().map(|p| p.1[0]).fold(0.0, f64::max) + 0.02,
     );
-    let x = |t: f64| m + (t / tmax) * (w - 2.0 * m);
+    let x = |t: f64| m + (t / smax) * (w - 2.0 * m);
     let y = |u: f64| h - m - (u - umin) / (umax - umin) * (h - 2.0 * m);
     let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>\n<line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{}\" stroke=\"black\"/>\n<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">kiln-atlas wall time, all fixture meshes (s)</text>\n<text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">mean utilization at 1024², padding 4</text>\n",
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>\n<line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{}\" stroke=\"black\"/>\n<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">mean seam ratio (UV-seam edge length / all edge length; lower is better)</text>\n<text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">mean utilization at 1024², padding 4</text>\n",
         h - m, w - m, h - m, h - m, w / 2.0, h - 12.0, h / 2.0, h / 2.0
     );
     for k in 0..=4 {
-        let t = tmax * k as f64 / 4.0;
-        writeln!(s, "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{t:.1}</text>", x(t), h - m + 14.0)
+        let t = smax * k as f64 / 4.0;
+        writeln!(s, "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{t:.3}</text>", x(t), h - m + 14.0)
             .unwrap();
         let u = umin + (umax - umin) * k as f64 / 4.0;
         writeln!(s, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{u:.2}</text>", m - 4.0, y(u) + 4.0)
             .unwrap();
     }
-    let path: Vec<String> = points.iter().map(|p| format!("{:.1},{:.1}", x(p.1), y(p.2))).collect();
-    writeln!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"#3366cc\"/>", path.join(" ")).unwrap();
-    for p in points {
-        writeln!(s, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"#3366cc\"/>", x(p.1), y(p.2)).unwrap();
-        writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\">dev {}</text>", x(p.1) + 6.0, y(p.2) - 6.0, p.0).unwrap();
+    let kiln: Vec<String> = points
+        .iter()
+        .filter(|p| p.0.starts_with("kiln"))
+        .map(|p| format!("{:.1},{:.1}", x(p.1[1]), y(p.1[0])))
+        .collect();
+    writeln!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"#3366cc\"/>", kiln.join(" ")).unwrap();
+    for (label, [u, seams, l2]) in points {
+        let colour = if label.starts_with("kiln") { "#3366cc" } else { "#cc3333" };
+        writeln!(s, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{colour}\"/>", x(*seams), y(*u))
+            .unwrap();
+        writeln!(
+            s,
+            "<text x=\"{:.1}\" y=\"{:.1}\">{label} (L2 {l2:.4})</text>",
+            x(*seams) + 6.0,
+            y(*u) - 6.0
+        )
+        .unwrap();
     }
     s.push_str("</svg>\n");
     s

@@ -5,8 +5,9 @@
 //! Duplicate input vertices (bit-identical position, normal and UV) that meet inside a chart
 //! become one output vertex, referring to the first of them.
 //! Pipeline: [`topology`] (welding, manifold adjacency) → [`segment`] (region growing) →
-//! [`param`] (planar projection or LSCM, validated; invalid charts are split) → [`orient`]
-//! (minimum-area box) → [`pack`] (rasterized first-fit with true rotations and padding) →
+//! [`param`] (planar projection or LSCM, validated; invalid charts are split) → [`merge`]
+//! (neighbours merged while a stretch bound holds) → [`strips`] (charts too long or too empty for
+//! the square cut) → [`orient`] (minimum-area box; a dominant chart: shortest longer side) → [`pack`] (rasterized first-fit with true rotations and padding) →
 //! [`stats`]. With `repack`, the input's UV islands are the charts ([`islands`]).
 //!
 //! Conventions: UVs out are in the glTF convention (u right, v down, (0,0) the top-left corner of

@@ -1,19 +1,28 @@
-//! Merging flattened charts while a distortion bound holds: fewer, longer-bounded charts and so
-//! shorter seams and fewer duplicated vertices.
+//! Merging flattened charts while a distortion bound holds: fewer charts, shorter seams and fewer
+//! duplicated vertices, stretch traded for seam length on purpose.
 //!
 //! Segmentation ([`crate::segment`]) cuts by a normal-cone limit, which is a proxy: a cylinder or a
 //! gently curved patch spans a wide cone but flattens with almost no stretch. This pass decides by
 //! the flattening itself. Rounds repeat until none merges anything: the pairs of neighbouring
-//! charts are ranked by the seam a merge removes (shared boundary length over the shorter of the two
-//! perimeters, hard edges not counted), a greedy matching takes each chart into at most one pair,
-//! every matched union is flattened in parallel ([`crate::param::flatten_disk`]: it must be a disk and
-//! its map valid), and a union is kept when its area-weighted L2 stretch is at most `max_l2`, its
-//! worst triangle's L∞ at most `max_linf`, and its area fills at least `min_fill` of its
-//! minimum-area bounding box or as much as its two parts' boxes did together (a merge must not make a
-//! chart that packs worse than its parts). A pair that failed is not tried again unless one side has
-//! changed. Each chart's L2 bound keeps the atlas's L2 (their area-weighted mean) within it.
-//! Cost: per round O(F) for the adjacency plus one LSCM per matched pair; about log₂ of the chart
-//! count rounds when most charts merge.
+//! charts are ranked by the seam a merge removes (the mean of shared boundary length over the
+//! shorter perimeter and shared edge count over the shorter edge count, so seams through finely
+//! meshed regions, which cost many vertices, go first; hard edges are not counted), a greedy
+//! matching takes each chart into at most one pair, every matched union is flattened in parallel
+//! ([`crate::param::flatten_disk`]: it must be a disk and its map valid) and the results are applied
+//! in the matching's order. A union is kept when
+//! * its area-weighted L2 stretch is at most `max_l2` and its worst triangle's L∞ at most `max_linf`;
+//! * the rise in the atlas's L2² it causes is at most `stretch_per_seam` times the fall in the seam
+//!   ratio, and the atlas's L2 stays within `max_atlas_l2`;
+//! * it is not too long for the square ([`crate::strips::is_too_long`]) and fills at least
+//!   `min_fill` of its minimum-area box, or as much as its parts did together.
+//!
+//! A pair that failed is not tried again unless one side has changed.
+//! The union's LSCM starts from the two maps aligned by the least-squares similarity of their shared
+//! vertices and relaxes only a band of [`RELAX_RINGS`] rings round the seam (and the smaller part
+//! whole when it is small), the rest held; both parts are conformal already, so only the band where
+//! they meet has to settle, and a merge costs in proportion to its seam. A union of at most
+//! [`FULL_RELAX_FACES`] faces that misses the bounds that way gets a full LSCM from the same start.
+//! Cost: per round O(F) for the adjacency plus one banded LSCM and O(union) checks per pair.
 
 use crate::chart::ChartMesh;
 use crate::orient;

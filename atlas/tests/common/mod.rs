@@ -93,8 +93,8 @@ pub fn metrics_at(python: &Path, mesh: &Path, resolution: &str, padding: u32) ->
 
 /// The PyPI xatlas run the comparisons use: `python -c XATLAS_SCRIPT in.obj out.obj` unwraps with
 /// xatlas at 1024 / padding 4 (no brute force), writes its atlas as OBJ and prints
-/// `{"width", "height", "seconds", "cpu_seconds"}` (`generate` alone: wall, and CPU time of the
-/// process's threads).
+/// `{"width", "height", "seconds", "cpu_seconds", "vertices"}` (`generate` alone: wall, and CPU
+/// time of the process's threads; the output vertex count).
 pub const XATLAS_SCRIPT: &str = r#"
 import json, sys, time
 import numpy as np, xatlas
@@ -118,5 +118,5 @@ with open(dst, 'w') as out:
     for v in pos[vmap]: out.write('v %r %r %r\n' % tuple(float(c) for c in v))
     for t in uv: out.write('vt %r %r\n' % (float(t[0]), 1.0 - float(t[1])))
     for f in ind + 1: out.write('f %d/%d %d/%d %d/%d\n' % (f[0], f[0], f[1], f[1], f[2], f[2]))
-print(json.dumps({'width': atlas.width, 'height': atlas.height, 'seconds': dt, 'cpu_seconds': dc}))
+print(json.dumps({'width': atlas.width, 'height': atlas.height, 'seconds': dt, 'cpu_seconds': dc, 'vertices': len(vmap)}))
 "#;
