@@ -80,7 +80,7 @@ impl Default for ChartOptions {
             merge_fraction: 0.25,
             merge_max_l2: 1.01,
             stretch_per_seam: 0.4,
-            merge_atlas_l2: 1.004,
+            merge_atlas_l2: 1.01,
             max_stretch: 1.5,
             merge_min_fill: 0.5,
         }

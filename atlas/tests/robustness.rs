@@ -305,7 +305,7 @@ fn a_developable_sheet_merges_into_few_charts_within_the_stretch_bound() {
     assert!(merged.stats.merged_charts > 0);
     assert!(merged.stats.seam_ratio < unmerged.stats.seam_ratio);
     assert!(merged.vertices.len() < unmerged.vertices.len());
-    assert!(merged.stats.stretch.l2 <= 1.004 + 1e-9, "L2 {}", merged.stats.stretch.l2);
+    assert!(merged.stats.stretch.l2 <= 1.01 + 1e-9, "L2 {}", merged.stats.stretch.l2);
     assert!(merged.stats.stretch.linf <= 1.5 + 1e-6, "L∞ {}", merged.stats.stretch.linf);
 }
 
