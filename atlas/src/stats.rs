@@ -83,7 +83,9 @@ pub fn seam_ratio(atlas: &Atlas, positions: &[[f32; 3]]) -> f64 {
         count: u32,
         length: f64,
     }
-    let mut edges: HashMap<(u32, u32), Edge> = HashMap::with_capacity(atlas.indices.len() * 2);
+    // Edges in order of first appearance, so the sums are the same on every run.
+    let mut edge_of: HashMap<(u32, u32), usize> = HashMap::with_capacity(atlas.indices.len() * 2);
+    let mut edges: Vec<Edge> = Vec::with_capacity(atlas.indices.len() * 2);
     for tri in &atlas.indices {
         for k in 0..3 {
             let (va, vb) = (atlas.vertices[tri[k] as usize], atlas.vertices[tri[(k + 1) % 3] as usize]);
@@ -93,17 +95,19 @@ pub fn seam_ratio(atlas: &Atlas, positions: &[[f32; 3]]) -> f64 {
             }
             let (lo, hi) = if pa < pb { (va, vb) } else { (vb, va) };
             let uv = [lo.uv[0], lo.uv[1], hi.uv[0], hi.uv[1]].map(|c| (c + 0.0).to_bits());
-            let e = edges.entry((pa.min(pb), pa.max(pb))).or_insert_with(|| {
+            let i = *edge_of.entry((pa.min(pb), pa.max(pb))).or_insert_with(|| {
                 let (a, b) = (positions[va.xref as usize], positions[vb.xref as usize]);
                 let d = DVec3::new((a[0] - b[0]) as f64, (a[1] - b[1]) as f64, (a[2] - b[2]) as f64);
-                Edge { uv, differs: false, count: 0, length: d.length() }
+                edges.push(Edge { uv, differs: false, count: 0, length: d.length() });
+                edges.len() - 1
             });
+            let e = &mut edges[i];
             e.count += 1;
             e.differs |= e.uv != uv;
         }
     }
     let (mut seam, mut total) = (0.0, 0.0);
-    for e in edges.values() {
+    for e in &edges {
         total += e.length;
         if e.count >= 2 && e.differs {
             seam += e.length;
