@@ -90,6 +90,19 @@ fn example_bakes_end_to_end_deterministically_and_gates_pass_or_fail() {
     let t = String::from_utf8_lossy(&o.stdout);
     let row = t.lines().find(|l| l.contains("atlas.min_padding")).unwrap();
     assert!(row.contains(">= 40") && row.ends_with("FAIL") && !row.contains("not measured"), "{t}");
+    // Seam ratio and vertex count are reported and gated.
+    let seams = report["atlas"]["seam_ratio"].as_f64().unwrap();
+    let ratio = report["atlas"]["vertex_ratio"].as_f64().unwrap();
+    // The crate's hard edges already split its vertices along every seam the atlas cuts.
+    assert!(seams > 0.0 && seams < 1.0 && ratio > 0.0, "{:#}", report["atlas"]);
+    assert!(report["atlas"]["vertices"].as_u64().unwrap() > 0, "{:#}", report["atlas"]);
+    run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_seam_ratio=1"], 0);
+    let o = run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_seam_ratio=0"], 1);
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .any(|l| l.contains("atlas.max_seam_ratio") && l.ends_with("FAIL")));
+    run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_vertex_ratio=0.5"], 1);
+    run_expect(&dir, &["check", config, "--out", "a", "--gate", "atlas.max_vertex_ratio=100"], 0);
     let o = run_expect(&dir, &["check", "a/crate/report.json", "--gate", "textures.min_psnr=99"], 1);
     assert!(text(&o).contains("textures.min_psnr"));
 }
