@@ -1,4 +1,4 @@
-//! Block compression: BC1, BC3, BC4, BC5 and BC7 encoders and decoders.
+//! Block compression: BC1, BC3, BC4, BC5, BC6H and BC7 encoders and decoders.
 //!
 //! Each format has its own module (`bc1`, `bc3`, `bc4`, `bc5`, `bc7`); the endpoint and palette
 //! arithmetic shared by BC1/BC3/BC4/BC5 lives in [`palette`]. Blocks are 4×4 texels; a level
@@ -19,6 +19,7 @@ pub mod bc1;
 pub mod bc3;
 pub mod bc4;
 pub mod bc5;
+pub mod bc6h;
 pub mod bc7;
 pub mod palette;
 
