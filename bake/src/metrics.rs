@@ -6,7 +6,10 @@
 //! are compared in their own encoding (sRGB values for sRGB images) with peak 1, 8-bit codes with
 //! peak 255. A normal map stores the unit vector `v` as `0.5 + 0.5·v`; a two-channel (BC5) map
 //! stores x and y only and z is rebuilt as `√(1 − x² − y²)` (tangent-space normals point out of
-//! the surface, z ≥ 0). Angles are in degrees. Cost: one pass over the texels.
+//! the surface, z ≥ 0). Angles are in degrees. Cost: one pass over the texels. HDR
+//! (float) figures: [`hdr`].
+
+pub mod hdr;
 
 use crate::image::{Image, Image8};
 use crate::texture::TextureFormat;

@@ -1,10 +1,11 @@
 //! GPU textures as stored in DDS and KTX2 files: a pixel format, the size of level 0 and the raw
 //! bytes of every mip level, largest first.
 //!
-//! Block-compressed levels (BC1/3/4/5/7) hold `ceil(w/4) * ceil(h/4)` blocks in row-major block
+//! Block-compressed levels (BC1/3/4/5/6H/7) hold `ceil(w/4) * ceil(h/4)` blocks in row-major block
 //! order; a partial block at the right or bottom edge is stored whole (the 4×4 block rule), so a
 //! 1×1 BC1 level still takes 8 bytes. Uncompressed levels hold `w * h` texels, rows tightly
-//! packed, channels in R, G, B, A order (`Rgba32F`: little-endian `f32`).
+//! packed, channels in R, G, B, A order (`Rgba16F`: little-endian half floats, `Rgba32F`:
+//! little-endian `f32`).
 //!
 //! Level `i` is `max(1, w >> i) × max(1, h >> i)` as in Direct3D, Vulkan and KTX2.
 //! [`Texture::from_images`] turns float [`Image`] levels (e.g. a chain from `mip`) into an
@@ -30,6 +31,12 @@ pub enum TextureFormat {
     Bc4,
     /// BC5 (ATI2): two BC4 channels (R, G). 16 bytes/block.
     Bc5,
+    /// BC6H unsigned (`UF16`): HDR RGB half floats ≥ 0, fourteen modes. 16 bytes/block.
+    Bc6h,
+    /// BC6H signed (`SF16`): HDR RGB half floats of either sign. 16 bytes/block.
+    #[serde(rename = "bc6h_sf16")]
+    #[cfg_attr(feature = "cli", value(name = "bc6h_sf16"))]
+    Bc6hSf16,
     /// BC7: RGBA, eight modes with partitions. 16 bytes/block.
     Bc7,
     /// One 8-bit channel per texel.
@@ -38,21 +45,26 @@ pub enum TextureFormat {
     Rg8,
     /// Four 8-bit channels per texel.
     Rgba8,
+    /// Four 16-bit float (half) channels per texel (linear).
+    Rgba16F,
     /// Four 32-bit float channels per texel (linear).
     Rgba32F,
 }
 
 impl TextureFormat {
     /// Every format, for iteration in tests and help texts.
-    pub const ALL: [TextureFormat; 9] = [
+    pub const ALL: [TextureFormat; 12] = [
         TextureFormat::Bc1,
         TextureFormat::Bc3,
         TextureFormat::Bc4,
         TextureFormat::Bc5,
+        TextureFormat::Bc6h,
+        TextureFormat::Bc6hSf16,
         TextureFormat::Bc7,
         TextureFormat::R8,
         TextureFormat::Rg8,
         TextureFormat::Rgba8,
+        TextureFormat::Rgba16F,
         TextureFormat::Rgba32F,
     ];
 
@@ -64,27 +76,45 @@ impl TextureFormat {
                 | TextureFormat::Bc3
                 | TextureFormat::Bc4
                 | TextureFormat::Bc5
+                | TextureFormat::Bc6h
+                | TextureFormat::Bc6hSf16
                 | TextureFormat::Bc7
         )
+    }
+
+    /// Whether the format is BC6H (unsigned or signed), whose blocks hold half floats.
+    pub fn is_bc6h(self) -> bool {
+        matches!(self, TextureFormat::Bc6h | TextureFormat::Bc6hSf16)
+    }
+
+    /// Whether texels are floating point (BC6H, `Rgba16F`, `Rgba32F`): linear, unbounded.
+    pub fn is_float(self) -> bool {
+        self.is_bc6h() || matches!(self, TextureFormat::Rgba16F | TextureFormat::Rgba32F)
     }
 
     /// Bytes per 4×4 block (block-compressed formats) or per texel (uncompressed).
     pub fn unit_bytes(self) -> usize {
         match self {
             TextureFormat::Bc1 | TextureFormat::Bc4 => 8,
-            TextureFormat::Bc3 | TextureFormat::Bc5 | TextureFormat::Bc7 => 16,
+            TextureFormat::Bc3
+            | TextureFormat::Bc5
+            | TextureFormat::Bc6h
+            | TextureFormat::Bc6hSf16
+            | TextureFormat::Bc7 => 16,
             TextureFormat::R8 => 1,
             TextureFormat::Rg8 => 2,
             TextureFormat::Rgba8 => 4,
+            TextureFormat::Rgba16F => 8,
             TextureFormat::Rgba32F => 16,
         }
     }
 
-    /// Channels the format carries (BC1/BC3/BC7 count as RGBA).
+    /// Channels the format carries (BC1/BC3/BC7 count as RGBA, BC6H as RGB).
     pub fn channels(self) -> u32 {
         match self {
             TextureFormat::Bc4 | TextureFormat::R8 => 1,
             TextureFormat::Bc5 | TextureFormat::Rg8 => 2,
+            TextureFormat::Bc6h | TextureFormat::Bc6hSf16 => 3,
             _ => 4,
         }
     }
@@ -92,7 +122,7 @@ impl TextureFormat {
     /// Whether an sRGB variant of the format exists in Vulkan (KTX2). DDS (DXGI) lacks sRGB
     /// `R8`/`Rg8`; [`crate::io::dds`] refuses those.
     pub fn has_srgb(self) -> bool {
-        !matches!(self, TextureFormat::Bc4 | TextureFormat::Bc5 | TextureFormat::Rgba32F)
+        !matches!(self, TextureFormat::Bc4 | TextureFormat::Bc5) && !self.is_float()
     }
 
     /// Bytes of one `width × height` level.
@@ -104,17 +134,20 @@ impl TextureFormat {
         }
     }
 
-    /// Lower-case name as used on the command line (`bc1`, …, `rgba8`, `rgba32f`).
+    /// Lower-case name as used on the command line (`bc1`, …, `bc6h`, `bc6h_sf16`, …, `rgba32f`).
     pub fn name(self) -> &'static str {
         match self {
             TextureFormat::Bc1 => "bc1",
             TextureFormat::Bc3 => "bc3",
             TextureFormat::Bc4 => "bc4",
             TextureFormat::Bc5 => "bc5",
+            TextureFormat::Bc6h => "bc6h",
+            TextureFormat::Bc6hSf16 => "bc6h_sf16",
             TextureFormat::Bc7 => "bc7",
             TextureFormat::R8 => "r8",
             TextureFormat::Rg8 => "rg8",
             TextureFormat::Rgba8 => "rgba8",
+            TextureFormat::Rgba16F => "rgba16f",
             TextureFormat::Rgba32F => "rgba32f",
         }
     }
@@ -240,14 +273,15 @@ impl Texture {
         Ok(())
     }
 
-    /// An uncompressed texture (`R8`, `Rg8`, `Rgba8` or `Rgba32F`) from float image levels,
+    /// An uncompressed texture (`R8`, `Rg8`, `Rgba8`, `Rgba16F` or `Rgba32F`) from float image levels,
     /// level 0 first, each half the size of the previous (rounded down, at least 1).
     ///
     /// Channels map as follows: gray → R (and G, B for `Rgba8`/`Rgba32F`), gray+alpha → gray, A;
     /// missing alpha is 1; `R8`/`Rg8` take the first one/two channels of the image. 8-bit
     /// formats round `v * 255` to nearest after clamping to [0,1] and are sRGB exactly when the
-    /// images are; `Rgba32F` stores linear values (sRGB images are decoded to linear light).
-    /// NaN or infinite values are an error.
+    /// images are; `Rgba16F`/`Rgba32F` store linear values (sRGB images are decoded to linear
+    /// light), `Rgba16F` rounded to the nearest half and clamped to ±65504. NaN or infinite
+    /// values are an error.
     pub fn from_images(images: &[Image], format: TextureFormat) -> Result<Texture> {
         if format.is_block_compressed() {
             return Err(Error::Invalid(format!(
@@ -255,7 +289,7 @@ impl Texture {
             )));
         }
         let first = images.first().ok_or_else(|| Error::Invalid("no image levels given".into()))?;
-        let srgb = first.color_space == ColorSpace::Srgb && format != TextureFormat::Rgba32F;
+        let srgb = first.color_space == ColorSpace::Srgb && !format.is_float();
         let mut levels = Vec::with_capacity(images.len());
         for (i, img) in images.iter().enumerate() {
             let (w, _) = chain_level(
@@ -282,7 +316,7 @@ impl Texture {
     /// [`Texture::from_images`] of 8-bit levels: the same texture as from their float images
     /// (`Image8::to_float`), the codes copied instead of re-quantised.
     pub fn from_images8(images: &[Image8], format: TextureFormat) -> Result<Texture> {
-        if format.is_block_compressed() || format == TextureFormat::Rgba32F {
+        if format.is_block_compressed() || format.is_float() {
             let floats: Vec<Image> = images.iter().map(Image8::to_float).collect();
             return Texture::from_images(&floats, format);
         }
@@ -317,7 +351,8 @@ impl Texture {
 
     /// Level `i` as a float image: uncompressed formats directly, block-compressed ones through
     /// the [`crate::bc`] decoders. BC4/R8 give 1 channel, BC5/Rg8 2 (R, G; not gray+alpha, so
-    /// callers writing PNG should expand them), the rest 4. sRGB textures give sRGB images.
+    /// callers writing PNG should expand them), BC6H 3, the rest 4. sRGB textures give sRGB
+    /// images; float formats give their values (BC6H as decoded, exactly).
     pub fn level_image(&self, i: usize) -> Result<Image> {
         let data = self.levels.get(i).ok_or_else(|| {
             Error::Invalid(format!("level {i} does not exist ({} levels)", self.levels.len()))
@@ -328,6 +363,24 @@ impl Texture {
         let values: Vec<f32> = match self.format {
             TextureFormat::Rgba32F => {
                 data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+            }
+            TextureFormat::Rgba16F => {
+                data.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()).collect()
+            }
+            TextureFormat::Bc6h | TextureFormat::Bc6hSf16 => {
+                let need = self.format.level_bytes(w, h);
+                if data.len() != need {
+                    return Err(Error::Invalid(format!(
+                        "{} level {w}x{h} needs {need} bytes, got {}",
+                        self.format,
+                        data.len()
+                    )));
+                }
+                let signed = self.format == TextureFormat::Bc6hSf16;
+                crate::bc::bc6h::decode_level(data, w, h, signed)
+                    .into_iter()
+                    .map(|h| half::f16::from_bits(h).to_f32())
+                    .collect()
             }
             TextureFormat::R8 | TextureFormat::Rg8 | TextureFormat::Rgba8 => {
                 data.iter().map(|&b| b as f32 / 255.0).collect()
@@ -395,6 +448,17 @@ fn pack_level(img: &Image, format: TextureFormat) -> Vec<u8> {
                 out.push(q(if c >= 2 { img.data[t * c + 1] } else { img.data[t * c] }));
             }
             TextureFormat::Rgba8 => out.extend(rgba(t).map(q)),
+            TextureFormat::Rgba16F => {
+                let mut v = rgba(t);
+                if img.color_space == ColorSpace::Srgb {
+                    for x in &mut v[..3] {
+                        *x = srgb_to_linear(*x);
+                    }
+                }
+                for x in v {
+                    out.extend_from_slice(&half::f16::from_f32(x.clamp(-65504.0, 65504.0)).to_le_bytes());
+                }
+            }
             _ => {
                 let mut v = rgba(t);
                 if img.color_space == ColorSpace::Srgb {
@@ -463,5 +527,36 @@ mod tests {
         nan.data[3] = f32::NAN;
         let e = Texture::from_images(&[nan], TextureFormat::R8).unwrap_err().to_string();
         assert!(e.contains("(1, 1)"), "{e}");
+    }
+
+    #[test]
+    fn half_float_and_bc6h_levels_keep_hdr_values() {
+        let mut img = Image::new(5, 3, 3, ColorSpace::Linear, 0.0);
+        // A smooth HDR ramp, 1 to about 5 in R, dimmer in G and B.
+        for (k, v) in img.data.iter_mut().enumerate() {
+            let (t, c) = (k / 3, k % 3);
+            *v = (0.4 * (t % 5 + t / 5) as f32).exp2() * [1.0, 0.5, 0.25][c];
+        }
+        let half = Texture::from_images(&[img.clone()], TextureFormat::Rgba16F).unwrap();
+        assert!(!half.srgb);
+        assert_eq!(half.levels[0].len(), 5 * 3 * 8);
+        let back = half.level_image(0).unwrap();
+        assert_eq!(back.channels, 4);
+        for t in 0..15 {
+            for c in 0..3 {
+                let (a, b) = (img.data[t * 3 + c], back.data[t * 4 + c]);
+                assert!((a - b).abs() <= a.abs() / 1024.0, "{a} {b}");
+            }
+            assert_eq!(back.data[t * 4 + 3], 1.0);
+        }
+        for format in [TextureFormat::Bc6h, TextureFormat::Bc6hSf16] {
+            let opts = crate::bc::EncodeOptions { quality: crate::bc::Quality::Best, alpha_cutoff: None };
+            let tex = crate::bc::compress(&[img.clone()], format, opts).unwrap();
+            assert_eq!(tex.levels[0].len(), 2 * 16);
+            let dec = tex.level_image(0).unwrap();
+            assert_eq!((dec.width, dec.height, dec.channels), (5, 3, 3));
+            let q = crate::metrics::hdr::hdr_quality(&img.data, &dec.data);
+            assert!(q.rmsle < 0.03 && q.tone_mapped_psnr[1] > 40.0, "{format}: {q:?}");
+        }
     }
 }

@@ -1,12 +1,14 @@
 //! Block compression: BC1, BC3, BC4, BC5, BC6H and BC7 encoders and decoders.
 //!
-//! Each format has its own module (`bc1`, `bc3`, `bc4`, `bc5`, `bc7`); the endpoint and palette
+//! Each format has its own module (`bc1`, `bc3`, `bc4`, `bc5`, `bc6h`, `bc7`); the endpoint and palette
 //! arithmetic shared by BC1/BC3/BC4/BC5 lives in [`palette`]. Blocks are 4×4 texels; a level
 //! of `w × h` holds `ceil(w/4) × ceil(h/4)` blocks in row-major order, and partial blocks at
 //! the right and bottom edges are padded by edge replication before encoding (the padding is
 //! never shown by a decoder, which crops to `w × h`).
 //!
-//! Decoders output RGBA8. BC1/BC3/BC4/BC5 interpolants are computed as 8-bit decoders do it
+//! BC6H holds half floats: [`bc6h`] encodes float levels and decodes to half bits, and
+//! [`compress_bc6h`] makes a texture of float levels. The other decoders output RGBA8.
+//! BC1/BC3/BC4/BC5 interpolants are computed as 8-bit decoders do it
 //! (texture2ddecoder, AssetStudio, Pillow: bit-replicated endpoints, interpolants rounded
 //! down), so `kiln decode` matches those bit for bit; BC7 decoding is integer-exact by the
 //! specification. Encoders minimise the squared error of the *exact* float decode of the
@@ -131,7 +133,8 @@ fn gather(rgba: &[u8], width: usize, height: usize, bx: usize, by: usize) -> [[u
 }
 
 /// Encodes one level given as RGBA8 (`width * height * 4` bytes, rows top first) into
-/// `format`'s blocks. BC4 reads R, BC5 R and G, BC1 RGB (and A with a cutoff), BC3/BC7 RGBA.
+/// `format`'s blocks. BC4 reads R, BC5 R and G, BC1 RGB (and A with a cutoff), BC3/BC7 RGBA;
+/// BC6H takes the codes as linear values `code / 255` (float levels: [`bc6h::encode_level`]).
 /// Block rows are encoded in parallel (rayon); the output does not depend on the thread count.
 pub fn encode(
     format: TextureFormat,
@@ -150,6 +153,11 @@ pub fn encode(
     }
     if !format.is_block_compressed() {
         return Err(Error::Invalid(format!("{format} is not a block-compressed format")));
+    }
+    if format.is_bc6h() {
+        let values: Vec<f32> = rgba.iter().map(|&b| b as f32 / 255.0).collect();
+        let signed = format == TextureFormat::Bc6hSf16;
+        return Ok(bc6h::encode_level(&values, 4, width, height, signed, opts.quality).0);
     }
     let unit = format.unit_bytes();
     let (bw, bh) = (w.div_ceil(4), h.div_ceil(4));
@@ -236,6 +244,9 @@ pub fn rgba8_from_image8(img: &Image8) -> Vec<u8> {
 /// encoding (sRGB-encoded values for sRGB images), which is what the PSNR of the stored
 /// texture measures.
 pub fn compress(images: &[Image], format: TextureFormat, opts: EncodeOptions) -> Result<Texture> {
+    if format.is_bc6h() {
+        return compress_bc6h(images, format, opts.quality).map(|(tex, _)| tex);
+    }
     let dims: Vec<_> = images.iter().map(|i| (i.width, i.height)).collect();
     let first = images.first().ok_or_else(|| Error::Invalid("no image levels to compress".into()))?;
     compress_levels(
@@ -245,6 +256,58 @@ pub fn compress(images: &[Image], format: TextureFormat, opts: EncodeOptions) ->
         |i| rgba8_from_image(&images[i]).map_err(|e| Error::Invalid(format!("level {i}: {e}"))),
         opts,
     )
+}
+
+/// Compresses float image levels (level 0 first, each half the previous) into a BC6H texture,
+/// unsigned or signed as `format` says. Values are linear light (sRGB images are decoded to
+/// linear first); what the format cannot hold is replaced ([`bc6h::encode_level`]) and counted
+/// over all levels in the second result.
+pub fn compress_bc6h(
+    images: &[Image],
+    format: TextureFormat,
+    quality: Quality,
+) -> Result<(Texture, bc6h::Sanitized)> {
+    if !format.is_bc6h() {
+        return Err(Error::Invalid(format!("compress_bc6h: {format} is not BC6H")));
+    }
+    let first = images.first().ok_or_else(|| Error::Invalid("no image levels to compress".into()))?;
+    let signed = format == TextureFormat::Bc6hSf16;
+    let (w0, h0) = (first.width, first.height);
+    let mut levels = Vec::with_capacity(images.len());
+    let mut counts = bc6h::Sanitized::default();
+    for (i, img) in images.iter().enumerate() {
+        let (w, h) = crate::texture::level_dims(w0, h0, i);
+        let c = img.channels as usize;
+        if (img.width, img.height) != (w, h) {
+            return Err(Error::Invalid(format!(
+                "level {i} is {}x{}, expected {w}x{h}",
+                img.width, img.height
+            )));
+        }
+        if !(1..=4).contains(&c) || img.data.len() != w as usize * h as usize * c {
+            return Err(Error::Invalid(format!("level {i} has {c} channels or a wrong data length")));
+        }
+        // Linear light; gray + alpha gives its gray (BC6H has no alpha).
+        let colour = if img.has_alpha() { c - 1 } else { c };
+        let to_linear =
+            |v: f32| if img.color_space == ColorSpace::Srgb { crate::image::srgb_to_linear(v) } else { v };
+        let (data, c) = if c == 2 {
+            (img.data.chunks_exact(2).map(|p| to_linear(p[0])).collect::<Vec<f32>>(), 1)
+        } else {
+            let data = img
+                .data
+                .chunks_exact(c)
+                .flat_map(|p| (0..c).map(move |k| if k < colour { to_linear(p[k]) } else { p[k] }))
+                .collect();
+            (data, c)
+        };
+        let (blocks, n) = bc6h::encode_level(&data, c, w, h, signed, quality);
+        counts = counts + n;
+        levels.push(blocks);
+    }
+    let tex = Texture { format, srgb: false, width: w0, height: h0, levels };
+    tex.validate().map_err(Error::Invalid)?;
+    Ok((tex, counts))
 }
 
 /// [`compress`] of 8-bit levels (as from `mip::generate_mips8`): the same texture as from their

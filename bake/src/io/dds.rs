@@ -1,9 +1,10 @@
 //! DirectDraw Surface (`.dds`) files: 2D textures with mip levels.
 //!
 //! Writing: BC1/BC3/BC4/BC5 UNORM use the legacy FourCC header (`DXT1`, `DXT5`, `ATI1`,
-//! `ATI2`), which every loader reads; BC7, every sRGB format and the uncompressed formats use
-//! the `DX10` extension header with a DXGI format (`R8G8B8A8_UNORM[_SRGB]`, `R8_UNORM`,
-//! `R8G8_UNORM`, `R32G32B32A32_FLOAT`). DXGI has no sRGB `R8`/`R8G8`: those are refused (use
+//! `ATI2`), which every loader reads; BC6H (`BC6H_UF16`, `BC6H_SF16`), BC7, every sRGB format
+//! and the uncompressed formats use the `DX10` extension header with a DXGI format
+//! (`R8G8B8A8_UNORM[_SRGB]`, `R8_UNORM`, `R8G8_UNORM`, `R16G16B16A16_FLOAT`,
+//! `R32G32B32A32_FLOAT`). DXGI has no sRGB `R8`/`R8G8`: those are refused (use
 //! KTX2). `dwPitchOrLinearSize` is the level-0 byte size for block formats and the row pitch
 //! otherwise; mip levels follow level 0 with no padding, as the format prescribes.
 //!
@@ -47,12 +48,15 @@ pub fn dxgi_format(format: TextureFormat, srgb: bool) -> Option<u32> {
         (TextureFormat::Bc3, true) => 78,
         (TextureFormat::Bc4, false) => 80,
         (TextureFormat::Bc5, false) => 83,
+        (TextureFormat::Bc6h, false) => 95,
+        (TextureFormat::Bc6hSf16, false) => 96,
         (TextureFormat::Bc7, false) => 98,
         (TextureFormat::Bc7, true) => 99,
         (TextureFormat::Rgba8, false) => 28,
         (TextureFormat::Rgba8, true) => 29,
         (TextureFormat::R8, false) => 61,
         (TextureFormat::Rg8, false) => 49,
+        (TextureFormat::Rgba16F, false) => 10,
         (TextureFormat::Rgba32F, false) => 2,
         _ => return None,
     })
@@ -67,12 +71,15 @@ fn from_dxgi(code: u32) -> Option<(TextureFormat, bool)> {
         78 => (TextureFormat::Bc3, true),
         79 | 80 => (TextureFormat::Bc4, false),
         82 | 83 => (TextureFormat::Bc5, false),
+        94 | 95 => (TextureFormat::Bc6h, false),
+        96 => (TextureFormat::Bc6hSf16, false),
         97 | 98 => (TextureFormat::Bc7, false),
         99 => (TextureFormat::Bc7, true),
         27 | 28 => (TextureFormat::Rgba8, false),
         29 => (TextureFormat::Rgba8, true),
         60 | 61 => (TextureFormat::R8, false),
         48 | 49 => (TextureFormat::Rg8, false),
+        10 => (TextureFormat::Rgba16F, false),
         1 | 2 => (TextureFormat::Rgba32F, false),
         _ => return None,
     })
@@ -202,7 +209,7 @@ pub fn parse_dds(path: &Path, b: &[u8]) -> Result<Texture> {
                     return Err(err(format!("texture arrays ({} slices) are not supported", u32_at(b, 140))));
                 }
                 from_dxgi(dxgi).ok_or_else(|| {
-                    err(format!("DXGI format {dxgi} is not supported (kiln reads BC1/3/4/5/7, RGBA8, RG8, R8, RGBA32F)"))
+                    err(format!("DXGI format {dxgi} is not supported (kiln reads BC1/3/4/5/6H/7, RGBA8, RG8, R8, RGBA16F, RGBA32F)"))
                 })?
             }
             other => {
@@ -290,6 +297,9 @@ mod tests {
                             | TextureFormat::Rg8
                             | TextureFormat::Bc4
                             | TextureFormat::Bc5
+                            | TextureFormat::Bc6h
+                            | TextureFormat::Bc6hSf16
+                            | TextureFormat::Rgba16F
                             | TextureFormat::Rgba32F
                     ),
                     "{format} srgb={srgb}: {e}"

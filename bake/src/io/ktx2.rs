@@ -7,10 +7,12 @@
 //!
 //! `vkFormat`: BC1 is written as `BC1_RGBA_*` (kiln's BC1 decoders honour the transparent
 //! index of 3-colour blocks, as D3D does), BC3 `BC3_*`, BC4 `BC4_UNORM`, BC5 `BC5_UNORM`,
-//! BC7 `BC7_*`; uncompressed `R8_*`, `R8G8_*`, `R8G8B8A8_*` (UNORM or SRGB) and
-//! `R32G32B32A32_SFLOAT`. The DFD states the colour model (BC1A…BC7 or RGBSDA), BT.709
+//! BC6H `BC6H_UFLOAT_BLOCK` / `BC6H_SFLOAT_BLOCK`, BC7 `BC7_*`; uncompressed `R8_*`, `R8G8_*`,
+//! `R8G8B8A8_*` (UNORM or SRGB), `R16G16B16A16_SFLOAT` and `R32G32B32A32_SFLOAT`. The DFD
+//! states the colour model (BC1A…BC7 or RGBSDA), BT.709
 //! primaries, the sRGB or linear transfer function and one sample per channel (alpha samples
-//! of sRGB formats carry the LINEAR qualifier).
+//! of sRGB formats carry the LINEAR qualifier; float samples the FLOAT and, when signed, SIGNED
+//! qualifiers with the bounds 0 or -1.0 and 1.0 as 32-bit floats, as libktx writes them).
 //!
 //! Reading accepts those formats (and `BC1_RGB_*`), checks the header, level index and sizes,
 //! and rejects supercompression, arrays, cube maps and 3D textures with a message.
@@ -35,6 +37,8 @@ pub fn vk_format(format: TextureFormat, srgb: bool) -> u32 {
         (TextureFormat::Bc3, true) => 138,
         (TextureFormat::Bc4, _) => 139,
         (TextureFormat::Bc5, _) => 141,
+        (TextureFormat::Bc6h, _) => 143,
+        (TextureFormat::Bc6hSf16, _) => 144,
         (TextureFormat::Bc7, false) => 145,
         (TextureFormat::Bc7, true) => 146,
         (TextureFormat::R8, false) => 9,
@@ -43,6 +47,7 @@ pub fn vk_format(format: TextureFormat, srgb: bool) -> u32 {
         (TextureFormat::Rg8, true) => 22,
         (TextureFormat::Rgba8, false) => 37,
         (TextureFormat::Rgba8, true) => 43,
+        (TextureFormat::Rgba16F, _) => 97,
         (TextureFormat::Rgba32F, _) => 109,
     }
 }
@@ -55,6 +60,8 @@ fn from_vk(code: u32) -> Option<(TextureFormat, bool)> {
         138 => (TextureFormat::Bc3, true),
         139 => (TextureFormat::Bc4, false),
         141 => (TextureFormat::Bc5, false),
+        143 => (TextureFormat::Bc6h, false),
+        144 => (TextureFormat::Bc6hSf16, false),
         145 => (TextureFormat::Bc7, false),
         146 => (TextureFormat::Bc7, true),
         9 => (TextureFormat::R8, false),
@@ -63,6 +70,7 @@ fn from_vk(code: u32) -> Option<(TextureFormat, bool)> {
         22 => (TextureFormat::Rg8, true),
         37 => (TextureFormat::Rgba8, false),
         43 => (TextureFormat::Rgba8, true),
+        97 => (TextureFormat::Rgba16F, false),
         109 => (TextureFormat::Rgba32F, false),
         _ => return None,
     })
@@ -99,6 +107,10 @@ fn dfd(format: TextureFormat, srgb: bool) -> Vec<u8> {
         TextureFormat::Bc3 => (130, vec![(0, 64, alpha, 0, full), (64, 64, 0, 0, full)]),
         TextureFormat::Bc4 => (131, vec![(0, 64, 0, 0, full)]),
         TextureFormat::Bc5 => (132, vec![(0, 64, 0, 0, full), (64, 64, 1, 0, full)]),
+        TextureFormat::Bc6h => (133, vec![(0, 128, QUALIFIER_FLOAT, 0, 1.0f32.to_bits())]),
+        TextureFormat::Bc6hSf16 => {
+            (133, vec![(0, 128, QUALIFIER_FLOAT | QUALIFIER_SIGNED, (-1.0f32).to_bits(), 1.0f32.to_bits())])
+        }
         TextureFormat::Bc7 => (134, vec![(0, 128, 0, 0, full)]),
         TextureFormat::R8 => (MODEL_RGBSDA, vec![(0, 8, 0, 0, 255)]),
         TextureFormat::Rg8 => (MODEL_RGBSDA, vec![(0, 8, 0, 0, 255), (8, 8, 1, 0, 255)]),
@@ -106,18 +118,12 @@ fn dfd(format: TextureFormat, srgb: bool) -> Vec<u8> {
             MODEL_RGBSDA,
             vec![(0, 8, 0, 0, 255), (8, 8, 1, 0, 255), (16, 8, 2, 0, 255), (24, 8, alpha, 0, 255)],
         ),
-        TextureFormat::Rgba32F => {
+        TextureFormat::Rgba16F | TextureFormat::Rgba32F => {
             let q = QUALIFIER_FLOAT | QUALIFIER_SIGNED;
             let (lo, hi) = ((-1.0f32).to_bits(), 1.0f32.to_bits());
-            (
-                MODEL_RGBSDA,
-                vec![
-                    (0, 32, q, lo, hi),
-                    (32, 32, q | 1, lo, hi),
-                    (64, 32, q | 2, lo, hi),
-                    (96, 32, q | CHANNEL_ALPHA, lo, hi),
-                ],
-            )
+            let bits = 8 * format.unit_bytes() as u16 / 4;
+            let chan = [q, q | 1, q | 2, q | CHANNEL_ALPHA];
+            (MODEL_RGBSDA, (0..4).map(|k| (k * bits, bits as u8, chan[k as usize], lo, hi)).collect())
         }
     };
     let block_size = 24 + 16 * samples.len();
@@ -167,7 +173,11 @@ pub fn encode_ktx2(tex: &Texture) -> Result<Vec<u8>> {
     }
     let mut out = Vec::with_capacity(pos);
     out.extend_from_slice(IDENTIFIER);
-    let type_size = if tex.format == TextureFormat::Rgba32F { 4 } else { 1 };
+    let type_size = match tex.format {
+        TextureFormat::Rgba16F => 2,
+        TextureFormat::Rgba32F => 4,
+        _ => 1,
+    };
     for v in [vk_format(tex.format, tex.srgb), type_size, tex.width, tex.height, 0, 0, 1, n as u32, 0] {
         out.extend_from_slice(&v.to_le_bytes());
     }
@@ -211,7 +221,9 @@ pub fn parse_ktx2(path: &Path, b: &[u8]) -> Result<Texture> {
     }
     let vk = u32_at(b, 12);
     let (format, srgb) = from_vk(vk).ok_or_else(|| {
-        err(format!("vkFormat {vk} is not supported (kiln reads BC1/3/4/5/7, R8, RG8, RGBA8, RGBA32F)"))
+        err(format!(
+            "vkFormat {vk} is not supported (kiln reads BC1/3/4/5/6H/7, R8, RG8, RGBA8, RGBA16F, RGBA32F)"
+        ))
     })?;
     let width = u32_at(b, 20);
     let height = u32_at(b, 24);
@@ -303,5 +315,32 @@ mod tests {
         let mut huge = good;
         huge[40] = 9;
         assert!(parse_ktx2(p, &huge).is_err());
+    }
+
+    /// The DFDs of the float formats as libktx writes them: BC6H model 133 with one 128-bit
+    /// FLOAT (and SIGNED) sample, RGBA16F four 16-bit FLOAT|SIGNED samples; bounds are 32-bit
+    /// floats.
+    #[test]
+    fn float_formats_have_the_libktx_dfd() {
+        let sample_word = |d: &[u8], k: usize, w: usize| u32_at(d, 4 + 24 + 16 * k + 4 * w);
+        let d = dfd(TextureFormat::Bc6h, false);
+        assert_eq!(d.len(), 4 + 24 + 16);
+        assert_eq!(d[12], 133);
+        assert_eq!(sample_word(&d, 0, 0), 127 << 16 | (QUALIFIER_FLOAT as u32) << 24);
+        assert_eq!((sample_word(&d, 0, 2), sample_word(&d, 0, 3)), (0, 1.0f32.to_bits()));
+        let d = dfd(TextureFormat::Bc6hSf16, false);
+        assert_eq!(sample_word(&d, 0, 0) >> 24, (QUALIFIER_FLOAT | QUALIFIER_SIGNED) as u32);
+        assert_eq!(sample_word(&d, 0, 2), (-1.0f32).to_bits());
+        let d = dfd(TextureFormat::Rgba16F, false);
+        assert_eq!(d.len(), 4 + 24 + 4 * 16);
+        assert_eq!(d[4 + 16], 8, "bytesPlane0");
+        for k in 0..4 {
+            let w = sample_word(&d, k, 0);
+            assert_eq!((w & 0xFFFF, (w >> 16) & 0xFF), (16 * k as u32, 15));
+        }
+        assert_eq!(sample_word(&d, 3, 0) >> 24, (QUALIFIER_FLOAT | QUALIFIER_SIGNED | CHANNEL_ALPHA) as u32);
+        assert_eq!(vk_format(TextureFormat::Bc6h, false), 143);
+        assert_eq!(vk_format(TextureFormat::Bc6hSf16, false), 144);
+        assert_eq!(vk_format(TextureFormat::Rgba16F, false), 97);
     }
 }
