@@ -42,13 +42,13 @@ pub fn psnr(a: &Image, b: &Image) -> Option<f64> {
     Some(psnr_of_mse(mse, 1.0))
 }
 
-/// The RGBA channels a block format stores of a source (BC4: R; BC5: R, G; BC1: RGB; BC3/BC7:
+/// The RGBA channels a block format stores of a source (BC4: R; BC5: R, G; BC1, BC6H: RGB; BC3/BC7:
 /// RGB, plus A when the source has alpha); every channel for the uncompressed formats.
 pub fn stored_channels(format: TextureFormat, source_has_alpha: bool) -> &'static [usize] {
     match format {
         TextureFormat::Bc4 | TextureFormat::R8 => &[0],
         TextureFormat::Bc5 | TextureFormat::Rg8 => &[0, 1],
-        TextureFormat::Bc1 => &[0, 1, 2],
+        TextureFormat::Bc1 | TextureFormat::Bc6h | TextureFormat::Bc6hSf16 => &[0, 1, 2],
         _ if source_has_alpha => &[0, 1, 2, 3],
         _ => &[0, 1, 2],
     }

@@ -317,6 +317,7 @@ pub fn role_format(role: Role) -> TextureFormat {
         Role::Albedo | Role::Emissive | Role::Orm => TextureFormat::Bc7,
         Role::Normal => TextureFormat::Bc5,
         Role::Mask | Role::Height | Role::Ao | Role::Roughness | Role::Metallic => TextureFormat::Bc4,
+        Role::Hdr => TextureFormat::Bc6h,
     }
 }
 

@@ -370,6 +370,8 @@ pub enum Role {
     Roughness,
     /// Metallic, linear → BC4.
     Metallic,
+    /// HDR colour (environment, light or emission maps; EXR), linear → BC6H unsigned.
+    Hdr,
 }
 
 /// Texture container.

@@ -5,6 +5,12 @@
 //! gamma or `linear` is asked; BC4/BC5 are data formats and always linear. The encoders minimise
 //! error in the stored encoding (sRGB-encoded values for `_SRGB` formats). 8-bit inputs run the
 //! 8-bit mip chain (the float chain's bytes, without its float copies).
+//!
+//! BC6H (`bc6h`, signed: `bc6h_sf16`) takes linear float values through the float mip chain: an
+//! EXR as stored, an 8-bit image as linear light (with a note). Values BC6H cannot hold are
+//! replaced before the mips (NaN → 0, ±∞ → ±65504, unsigned: negatives → 0) and counted in
+//! `replaced`; level 0 is measured by RMSLE, tone-mapped PSNR at −4/0/+4 EV and the largest
+//! relative error ([`kiln_bake::metrics::hdr`]).
 
 use super::extension;
 use crate::error::Error;
@@ -41,6 +47,8 @@ pub struct Request {
     pub mip: MipOptions,
     /// Chart coverage mask for the mip chain (see [`super::mips::load_mask`]).
     pub coverage_mask: Option<PathBuf>,
+    /// BC6H: the signed format (`bc6h_sf16`).
+    pub signed: bool,
 }
 
 /// The `--report` JSON and the figures of the summary line.
@@ -76,6 +84,26 @@ pub struct Report {
     pub normal_error_mean_deg: Option<f64>,
     /// BC5 with `normal_map`: the largest such angle, degrees.
     pub normal_error_max_deg: Option<f64>,
+    /// BC6H: RMSLE, tone-mapped PSNR and max relative error of level 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hdr: Option<HdrFigures>,
+    /// BC6H: input values replaced before encoding, per kind.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replaced: Option<kiln_bake::bc::bc6h::Sanitized>,
+    /// Remarks about the input (e.g. an 8-bit image read as linear light).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+/// The HDR figures of level 0 (see [`kiln_bake::metrics::hdr`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct HdrFigures {
+    /// RMSLE on log2(1 + x), per channel.
+    pub rmsle: f64,
+    /// Tone-mapped PSNR at −4, 0 and +4 EV, dB (`null` = equal).
+    pub tone_mapped_psnr_db: BTreeMap<String, Option<f64>>,
+    /// Largest |decoded − source| / max(|source|, 2^-10).
+    pub max_relative_error: f64,
 }
 
 /// PSNR of 8-bit codes; `None` when lossless.
@@ -85,13 +113,22 @@ fn psnr8(mse: f64) -> Option<f64> {
 
 /// Checks the request, compresses and writes the texture.
 pub fn run(req: &Request) -> Result<Report, Error> {
-    let format = req.format;
+    let format = match (req.format, req.signed) {
+        (TextureFormat::Bc6h, true) => TextureFormat::Bc6hSf16,
+        (f, true) if !f.is_bc6h() => {
+            return Err(Error::Input(format!("--signed applies to bc6h only, not {f}")))
+        }
+        (f, _) => f,
+    };
     if !format.is_block_compressed() {
-        return Err(Error::Input(format!("--format {format}: use bc1, bc3, bc4, bc5 or bc7")));
+        return Err(Error::Input(format!("--format {format}: use bc1, bc3, bc4, bc5, bc6h or bc7")));
     }
     let ext = extension(&req.output);
     if ext != "dds" && ext != "ktx2" {
         return Err(Error::file(&req.output, "output must end in .dds or .ktx2"));
+    }
+    if format.is_bc6h() {
+        return run_bc6h(req, format);
     }
     let normal_map = req.mip.normal_map;
     let data_format = matches!(format, TextureFormat::Bc4 | TextureFormat::Bc5);
@@ -229,5 +266,101 @@ fn measure(req: &Request, tex: &Texture, src: &[u8], dec: &[u8], secs: f64) -> R
         psnr_channels,
         normal_error_mean_deg: mean_deg,
         normal_error_max_deg: max_deg,
+        hdr: None,
+        replaced: None,
+        notes: Vec::new(),
     }
+}
+
+/// [`run`] for BC6H: float levels, replaced values counted, HDR figures.
+fn run_bc6h(req: &Request, format: TextureFormat) -> Result<Report, Error> {
+    if req.srgb {
+        return Err(Error::Input(format!("--srgb: {format} stores linear HDR values")));
+    }
+    if req.alpha_cutoff.is_some() {
+        return Err(Error::Input("--alpha-cutoff applies to bc1 only".into()));
+    }
+    if req.mip.normal_map {
+        return Err(Error::Input(format!("--normal-map: {format} is for HDR colour, not normal maps")));
+    }
+    let signed = format == TextureFormat::Bc6hSf16;
+    let (pixels, info) = kiln_bake::io::image::read_pixels(&req.input, ColorSpace::Linear)?;
+    let mut notes = Vec::new();
+    let mut image = match pixels {
+        Pixels::Eight(img) => {
+            notes.push(format!(
+                "{}: {}-bit {} read as linear light (0 to 1); BC6H is meant for HDR (EXR) input",
+                req.input.display(),
+                info.bit_depth,
+                info.format
+            ));
+            img.to_float()
+        }
+        Pixels::Float(img) => img,
+    };
+    image.color_space = ColorSpace::Linear;
+    let replaced = bc::bc6h::sanitize_image(&mut image, signed);
+    let (width, height) = (image.width, image.height);
+    let inside = match (&req.coverage_mask, req.mips) {
+        (Some(path), true) => Some(super::mips::load_mask(path, width, height)?),
+        _ => None,
+    };
+    let mask = inside.as_deref().map(|inside| Coverage { width, height, inside });
+    let levels: Vec<Image> = if req.mips {
+        kiln_bake::mip::generate_mips_owned(image, &req.mip, mask)
+            .map_err(|e| Error::file(&req.input, e))?
+            .levels
+    } else {
+        vec![image]
+    };
+    let start = std::time::Instant::now();
+    let (tex, _) = bc::compress_bc6h(&levels, format, req.quality).map_err(|e| Error::file(&req.input, e))?;
+    let encode_seconds = start.elapsed().as_secs_f64();
+    tex.write(&req.output)?;
+
+    let decoded = tex.level_image(0)?;
+    let src = &levels[0];
+    let c = src.channels as usize;
+    let rgb: Vec<f32> = src
+        .data
+        .chunks_exact(c)
+        .flat_map(|p| if c >= 3 { [p[0], p[1], p[2]] } else { [p[0]; 3] })
+        .map(|v| if signed { v } else { v.max(0.0) })
+        .collect();
+    let q = kiln_bake::metrics::hdr::hdr_quality(&rgb, &decoded.data);
+    let tone_mapped_psnr_db = kiln_bake::metrics::hdr::EXPOSURES
+        .iter()
+        .zip(q.tone_mapped_psnr)
+        .map(|(ev, p)| (format!("{ev:+}ev"), Some(p).filter(|p| p.is_finite())))
+        .collect();
+    let texels: f64 = (0..tex.levels.len())
+        .map(|i| {
+            let (w, h) = tex.level_dims(i);
+            w as f64 * h as f64
+        })
+        .sum();
+    Ok(Report {
+        input: req.input.display().to_string(),
+        output: req.output.display().to_string(),
+        format: tex.format.name().to_string(),
+        srgb: false,
+        quality: req.quality.name().to_string(),
+        width: tex.width,
+        height: tex.height,
+        levels: tex.levels.len(),
+        bytes: tex.levels.iter().map(Vec::len).sum(),
+        encode_seconds,
+        megapixels_per_second: if encode_seconds > 0.0 { texels / encode_seconds / 1e6 } else { 0.0 },
+        psnr: None,
+        psnr_channels: BTreeMap::new(),
+        normal_error_mean_deg: None,
+        normal_error_max_deg: None,
+        hdr: Some(HdrFigures {
+            rmsle: q.rmsle,
+            tone_mapped_psnr_db,
+            max_relative_error: q.max_relative_error,
+        }),
+        replaced: Some(replaced),
+        notes,
+    })
 }

@@ -17,7 +17,7 @@
 
 mod encode;
 
-pub use encode::{encode_block, encode_level, Sanitized};
+pub use encode::{encode_block, encode_level, sanitize_image, Sanitized};
 
 use super::bc7::{ANCHOR2, PARTITIONS2, WEIGHTS3, WEIGHTS4};
 use rayon::prelude::*;

@@ -36,6 +36,9 @@ pub struct Args {
     /// Treat the colour channels as linear data (`*_UNORM` formats).
     #[arg(long)]
     pub linear: bool,
+    /// BC6H: the signed format (BC6H_SF16), for values below zero.
+    #[arg(long)]
+    pub signed: bool,
     /// BC1: texels with alpha below this (0–1) become transparent (punch-through alpha).
     #[arg(long)]
     pub alpha_cutoff: Option<f32>,
@@ -87,9 +90,37 @@ pub fn run(args: Args) -> Result<(), CliError> {
         mips: args.mips,
         mip: args.mip.options(),
         coverage_mask: args.mip.coverage_mask.clone(),
+        signed: args.signed,
     };
     let report = kiln::tools::compress::run(&request)?;
+    if !args.common.quiet {
+        for note in &report.notes {
+            eprintln!("kiln: note: {note}");
+        }
+    }
     args.common.finish(&report, || {
+        if let (Some(hdr), Some(replaced)) = (&report.hdr, &report.replaced) {
+            let db = |k: &str| hdr.tone_mapped_psnr_db[k].map_or("lossless".to_string(), |p| format!("{p:.2} dB"));
+            println!(
+                "{}: {} {} {}x{}, {} level(s), {} bytes, RMSLE {:.5}, PSNR {} / {} / {} at -4/0/+4 EV, max rel. error {:.4}, {} value(s) replaced, encoded in {:.3} s ({:.2} Mpix/s)",
+                args.output.display(),
+                report.format,
+                quality.name(),
+                report.width,
+                report.height,
+                report.levels,
+                report.bytes,
+                hdr.rmsle,
+                db("-4ev"),
+                db("+0ev"),
+                db("+4ev"),
+                hdr.max_relative_error,
+                replaced.total(),
+                report.encode_seconds,
+                report.megapixels_per_second
+            );
+            return;
+        }
         let db = report.psnr.map_or("lossless".to_string(), |p| format!("{p:.2} dB"));
         println!(
             "{}: {} {}{} {}x{}, {} level(s), {} bytes, PSNR {db}, encoded in {:.3} s ({:.2} Mpix/s)",

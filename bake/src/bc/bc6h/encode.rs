@@ -82,6 +82,32 @@ pub(crate) fn sanitize(v: f32, signed: bool, counts: &mut Sanitized) -> u16 {
     }
 }
 
+/// Replaces, in place, the colour values of `img` that BC6H cannot hold by what the encoder
+/// would use (NaN → 0, ±∞ and beyond ±65504 → ±65504, negatives → 0 unless `signed`) and
+/// counts them; a non-finite alpha becomes 0 (BC6H stores no alpha). Run before a mip chain so
+/// that NaN and infinity do not spread through the filters.
+pub fn sanitize_image(img: &mut crate::image::Image, signed: bool) -> Sanitized {
+    let c = (img.channels as usize).max(1);
+    let colour = if img.has_alpha() { c - 1 } else { c };
+    let mut counts = Sanitized::default();
+    for p in img.data.chunks_exact_mut(c) {
+        for (k, v) in p.iter_mut().enumerate() {
+            if k >= colour {
+                if !v.is_finite() {
+                    *v = 0.0;
+                }
+                continue;
+            }
+            let before = counts.total();
+            let h = sanitize(*v, signed, &mut counts);
+            if counts.total() != before {
+                *v = half::f16::from_bits(h).to_f32();
+            }
+        }
+    }
+    counts
+}
+
 /// Half bits the decoder can produce: NaN → 0, ±∞ → ±65504, negatives → 0 when unsigned.
 fn clean_half(h: u16, signed: bool) -> u16 {
     let mag = h & 0x7FFF;
