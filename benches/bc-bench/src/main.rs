@@ -24,6 +24,7 @@
 
 mod blocks;
 mod encoders;
+mod hdr;
 mod quality;
 mod render;
 
@@ -122,7 +123,7 @@ fn usage() -> ! {
     eprintln!(
         "usage: bc-bench run [--formats bc1,bc3,bc4,bc5,bc7] [--images a,b] [--only crate[:profile],..] \
          [--skip crate[:profile],..] [--threads 1,2] [--runs 3] [--budget 2.0] [--min-sample 0.05] \
-         [--json out.json]\n       bc-bench blocks --image NAME [--quality best] [--against slow] [--top 8] [--dump kiln.bin]\n       bc-bench dump --format F --image NAME --quality Q OUT.bin\n       bc-bench render [--md out.md] [--svg out.svg] RUN.json..."
+         [--json out.json]\n       bc-bench blocks --image NAME [--quality best] [--against slow] [--top 8] [--dump kiln.bin]\n       bc-bench dump --format F --image NAME --quality Q OUT.bin\n       bc-bench hdr IMAGE.exr... [--threads 1,2]\n       bc-bench render [--md out.md] [--svg out.svg] RUN.json..."
     );
     std::process::exit(2)
 }
@@ -186,6 +187,7 @@ fn main() {
         }
         Some("blocks") => blocks_cmd(&args[1..]),
         Some("dump") => dump_cmd(&args[1..]),
+        Some("hdr") => hdr::run(&args[1..]),
         _ => usage(),
     }
 }
