@@ -82,7 +82,7 @@ struct Source {
     padded_half: Vec<u8>,
 }
 
-fn load(path: &PathBuf) -> Source {
+fn load(path: &std::path::Path) -> Source {
     let (pixels, _) = kiln_bake::io::image::read_pixels(path, ColorSpace::Linear)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let img = match pixels {

@@ -294,8 +294,10 @@ fn finalize(mi: usize, p: usize, mut q: [[i32; 3]; 4], blk: &Block) -> (Candidat
             }
         }
     }
-    let pals: Vec<[[i32; 3]; 16]> =
-        (0..m.regions).map(|s| palette(m, q[2 * s], q[2 * s + 1], blk.signed)).collect();
+    let mut pals = [[[0i32; 3]; 16]; 2];
+    for s in 0..m.regions {
+        pals[s] = palette(m, q[2 * s], q[2 * s + 1], blk.signed);
+    }
     let mut indices = [0u8; 16];
     let mut err = 0u64;
     for t in 0..16 {
