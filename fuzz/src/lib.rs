@@ -279,8 +279,10 @@ fn texture_file(path: &Path, data: &[u8], encode: fn(&Texture) -> kiln_bake::Res
         let img = tex.level_image(i).unwrap_or_else(|e| panic!("level {i} of a valid texture: {e}"));
         assert_eq!((img.width, img.height), tex.level_dims(i));
         assert_eq!(img.data.len(), (img.width * img.height * img.channels) as usize);
-        if tex.format != TextureFormat::Rgba32F {
+        if !tex.format.is_float() {
             assert!(img.data.iter().all(|v| (0.0..=1.0).contains(v)), "level {i} out of [0, 1]");
+        } else if tex.format.is_bc6h() {
+            assert!(img.data.iter().all(|v| v.is_finite()), "BC6H level {i} decodes to non-finite values");
         }
     }
     let bytes = encode(&tex).expect("re-encoding a texture kiln read");

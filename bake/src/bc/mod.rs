@@ -40,6 +40,11 @@ pub fn decode(format: TextureFormat, data: &[u8], width: u32, height: u32) -> Re
         TextureFormat::Bc4 => bc4::decode_block,
         TextureFormat::Bc5 => bc5::decode_block,
         TextureFormat::Bc7 => bc7::decode_block,
+        TextureFormat::Bc6h | TextureFormat::Bc6hSf16 => {
+            return Err(Error::Invalid(format!(
+                "{format} decodes to half floats, not RGBA8 (bc6h::decode_level, Texture::level_image)"
+            )))
+        }
         other => return Err(Error::Invalid(format!("{other} is not a block-compressed format"))),
     };
     let need = format.level_bytes(width, height);
