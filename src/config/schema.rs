@@ -482,7 +482,7 @@ mod tests {
         assert_eq!((t.format, t.quality), (Some(TextureFormat::Bc5), Some(Quality::Best)));
         for bad in ["rgba8", "bc2"] {
             let e = toml::from_str::<TextureLayer>(&format!("format = \"{bad}\"")).unwrap_err().to_string();
-            assert!(e.contains(bad) && e.contains("bc1, bc3, bc4, bc5, bc7"), "{e}");
+            assert!(e.contains(bad) && e.contains("bc1, bc3, bc4, bc5, bc6h, bc6h_sf16, bc7"), "{e}");
         }
         let e = toml::from_str::<TextureLayer>("quality = \"max\"").unwrap_err().to_string();
         assert!(e.contains("fast") && e.contains("best"), "{e}");
