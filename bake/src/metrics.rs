@@ -6,7 +6,10 @@
 //! are compared in their own encoding (sRGB values for sRGB images) with peak 1, 8-bit codes with
 //! peak 255. A normal map stores the unit vector `v` as `0.5 + 0.5·v`; a two-channel (BC5) map
 //! stores x and y only and z is rebuilt as `√(1 − x² − y²)` (tangent-space normals point out of
-//! the surface, z ≥ 0). Angles are in degrees. Cost: one pass over the texels.
+//! the surface, z ≥ 0). Angles are in degrees. Cost: one pass over the texels. HDR
+//! (float) figures: [`hdr`].
+
+pub mod hdr;
 
 use crate::image::{Image, Image8};
 use crate::texture::TextureFormat;
@@ -39,13 +42,13 @@ pub fn psnr(a: &Image, b: &Image) -> Option<f64> {
     Some(psnr_of_mse(mse, 1.0))
 }
 
-/// The RGBA channels a block format stores of a source (BC4: R; BC5: R, G; BC1: RGB; BC3/BC7:
+/// The RGBA channels a block format stores of a source (BC4: R; BC5: R, G; BC1, BC6H: RGB; BC3/BC7:
 /// RGB, plus A when the source has alpha); every channel for the uncompressed formats.
 pub fn stored_channels(format: TextureFormat, source_has_alpha: bool) -> &'static [usize] {
     match format {
         TextureFormat::Bc4 | TextureFormat::R8 => &[0],
         TextureFormat::Bc5 | TextureFormat::Rg8 => &[0, 1],
-        TextureFormat::Bc1 => &[0, 1, 2],
+        TextureFormat::Bc1 | TextureFormat::Bc6h | TextureFormat::Bc6hSf16 => &[0, 1, 2],
         _ if source_has_alpha => &[0, 1, 2, 3],
         _ => &[0, 1, 2],
     }
