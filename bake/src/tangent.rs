@@ -35,6 +35,9 @@ use std::collections::HashMap;
 /// What [`generate_tangents`] did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct TangentReport {
+    /// Vertices removed before generation because another vertex had the same position, normal
+    /// and UV (see [`crate::weld::merge_identical_vertices`]).
+    pub vertices_merged: usize,
     /// Vertices added because corners of one vertex received different tangents.
     pub vertices_split: usize,
     /// Triangles whose UV area is zero: MikkTSpace gives them tangents borrowed from neighbours
@@ -94,20 +97,31 @@ fn perpendicular(n: Vec3) -> Vec3 {
 }
 
 /// Computes MikkTSpace tangents for `mesh` and stores them in [`Mesh::tangents`] (replacing any
-/// present), splitting vertices whose corners disagree.
+/// present), merging vertices with equal attributes first and splitting vertices whose corners
+/// disagree after.
 ///
-/// The mesh must have normals and UVs. Split vertices are appended after the existing ones with
-/// copies of every attribute; triangles and [`Mesh::ranges`] keep their order.
+/// The mesh must have normals and UVs. Merged vertices are removed (the others keep their order);
+/// split vertices are appended after the existing ones with copies of every attribute; triangles
+/// and [`Mesh::ranges`] keep their order. The merge is what makes the tangents the ones any
+/// MikkTSpace consumer of the written mesh computes: MikkTSpace welds equal vertices itself, a
+/// tool that keeps vertex indices (Blender) does not.
 pub fn generate_tangents(mesh: &mut Mesh) -> Result<TangentReport> {
     mesh.validate().map_err(|e| Error::Invalid(format!("cannot generate tangents: {e}")))?;
-    let normals = mesh
-        .normals
-        .as_deref()
-        .ok_or_else(|| Error::Invalid("cannot generate tangents: the mesh has no normals".into()))?;
-    let uvs = mesh.uvs.as_deref().ok_or_else(|| {
-        Error::Invalid("cannot generate tangents: the mesh has no texture coordinates (UVs)".into())
-    })?;
-    let mut report = TangentReport::default();
+    if mesh.normals.is_none() {
+        return Err(Error::Invalid("cannot generate tangents: the mesh has no normals".into()));
+    }
+    if mesh.uvs.is_none() {
+        return Err(Error::Invalid(
+            "cannot generate tangents: the mesh has no texture coordinates (UVs)".into(),
+        ));
+    }
+    // The old tangents are replaced; they must not keep equal vertices apart.
+    mesh.tangents = None;
+    let vertices_merged = crate::weld::merge_identical_vertices(mesh);
+    let (Some(normals), Some(uvs)) = (mesh.normals.as_deref(), mesh.uvs.as_deref()) else {
+        return Err(Error::Invalid("cannot generate tangents: the mesh needs normals and UVs".into()));
+    };
+    let mut report = TangentReport { vertices_merged, ..TangentReport::default() };
     for tri in &mesh.indices {
         let [a, b, c] = tri.map(|i| uvs[i as usize]);
         if (b - a).perp_dot(c - a) == 0.0 {

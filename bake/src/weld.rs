@@ -1,5 +1,6 @@
 //! Welding vertices by position, for topology queries (adjacency, boundaries, manifoldness) on
-//! meshes whose vertices are split at UV or normal seams.
+//! meshes whose vertices are split at UV or normal seams; and merging vertices whose attributes
+//! are all equal ([`merge_identical_vertices`]).
 //!
 //! Two vertices weld when their positions are within `tolerance` (a fraction of the bounding-box
 //! diagonal, [`DEFAULT_RELATIVE_TOLERANCE`] by default) in every axis. A uniform grid of that cell
@@ -7,7 +8,7 @@
 //! is its lowest vertex index, so the result does not depend on hashing order.
 
 use crate::mesh::Mesh;
-use glam::Vec3;
+use glam::{Vec2, Vec3, Vec4};
 use std::collections::HashMap;
 
 /// Default weld tolerance relative to the bounding-box diagonal.
@@ -53,6 +54,76 @@ pub fn weld_positions(positions: &[Vec3], relative_tolerance: f32) -> Vec<u32> {
         }
     }
     rep
+}
+
+/// The bits of an attribute value with `-0.0` read as `0.0`, so values that compare equal as
+/// floats get the same key (as they do in MikkTSpace's own vertex weld).
+fn key_bits<const N: usize>(values: [f32; N]) -> [u32; N] {
+    values.map(|x| (x + 0.0).to_bits())
+}
+
+/// Merges vertices whose position and every present attribute (normal, UV, tangent) are equal,
+/// keeping the lowest index of each group; returns how many vertices were removed.
+///
+/// Two distinct vertices with equal attributes are one vertex to MikkTSpace (its weld compares
+/// values) but two to a renderer or DCC tool that keeps the vertex indices (Blender's glTF
+/// importer): there they are separate smooth fans, their triangles are not neighbours, and the
+/// tangents it computes differ from the welded ones by degrees. With the duplicates merged,
+/// every consumer sees the same connectivity. Vertices used by no triangle are kept; the order of
+/// the kept vertices and of the triangles does not change, so a mesh without duplicates is left
+/// exactly as it was. Cost: one hash map over the vertices, O(n).
+pub fn merge_identical_vertices(mesh: &mut Mesh) -> usize {
+    let n = mesh.positions.len();
+    let mut first: HashMap<[u32; 12], u32> = HashMap::with_capacity(n);
+    let mut rep = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut key = [0u32; 12];
+        key[0..3].copy_from_slice(&key_bits(mesh.positions[i].to_array()));
+        if let Some(normals) = &mesh.normals {
+            key[3..6].copy_from_slice(&key_bits(normals[i].to_array()));
+        }
+        if let Some(uvs) = &mesh.uvs {
+            key[6..8].copy_from_slice(&key_bits(uvs[i].to_array()));
+        }
+        if let Some(tangents) = &mesh.tangents {
+            key[8..12].copy_from_slice(&key_bits(tangents[i].to_array()));
+        }
+        // NaN never equals itself: such a vertex stays on its own.
+        let r = if has_nan(mesh, i) { i as u32 } else { *first.entry(key).or_insert(i as u32) };
+        rep.push(r);
+    }
+    let removed = rep.iter().enumerate().filter(|&(i, &r)| r as usize != i).count();
+    if removed == 0 {
+        return 0;
+    }
+    // New index of each kept vertex: its rank among the kept ones.
+    let mut new_index = vec![0u32; n];
+    let mut kept = 0u32;
+    for i in 0..n {
+        if rep[i] as usize == i {
+            new_index[i] = kept;
+            kept += 1;
+        }
+    }
+    for tri in &mut mesh.indices {
+        *tri = tri.map(|v| new_index[rep[v as usize] as usize]);
+    }
+    fn keep<T: Copy>(values: &[T], rep: &[u32]) -> Vec<T> {
+        values.iter().enumerate().filter(|&(i, _)| rep[i] as usize == i).map(|(_, &v)| v).collect()
+    }
+    mesh.positions = keep(&mesh.positions, &rep);
+    mesh.normals = mesh.normals.as_deref().map(|v: &[Vec3]| keep(v, &rep));
+    mesh.uvs = mesh.uvs.as_deref().map(|v: &[Vec2]| keep(v, &rep));
+    mesh.tangents = mesh.tangents.as_deref().map(|v: &[Vec4]| keep(v, &rep));
+    removed
+}
+
+/// True when an attribute of vertex `i` holds a NaN.
+fn has_nan(mesh: &Mesh, i: usize) -> bool {
+    mesh.positions[i].is_nan()
+        || mesh.normals.as_ref().is_some_and(|n| n[i].is_nan())
+        || mesh.uvs.as_ref().is_some_and(|u| u[i].is_nan())
+        || mesh.tangents.as_ref().is_some_and(|t| t[i].is_nan())
 }
 
 /// The topology of a mesh over welded positions: what the bakers skip (zero-area triangles: no
@@ -141,6 +212,58 @@ mod tests {
         assert_eq!(clean, Topology { triangles: 4, edges: 6, ..Topology::default() });
         let flipped = survey(&tetra(true));
         assert_eq!(flipped.inconsistent_winding_edges, 3, "{flipped:?}");
+    }
+
+    /// Two quads sharing an edge, the second with its own copies of the shared vertices (as an
+    /// atlas writes them when the input mesh was split there).
+    fn split_strip() -> Mesh {
+        let positions = vec![
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::Y,
+            Vec3::X,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ];
+        let uvs = positions.iter().map(|p| Vec2::new(p.x / 2.0, 1.0 - p.y)).collect();
+        Mesh {
+            normals: Some(vec![Vec3::Z; 8]),
+            uvs: Some(uvs),
+            positions,
+            indices: vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]],
+            ..Mesh::default()
+        }
+    }
+
+    #[test]
+    fn identical_vertices_merge_and_the_rest_keep_their_order() {
+        let mut m = split_strip();
+        assert_eq!(merge_identical_vertices(&mut m), 2);
+        assert_eq!(m.positions.len(), 6);
+        assert_eq!(m.indices, vec![[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]]);
+        assert_eq!(m.positions[4], Vec3::new(2.0, 0.0, 0.0));
+        assert_eq!(m.uvs.as_ref().unwrap().len(), 6);
+        // A second pass finds nothing, and a mesh without duplicates is untouched.
+        let before = m.clone();
+        assert_eq!(merge_identical_vertices(&mut m), 0);
+        assert_eq!(m, before);
+    }
+
+    #[test]
+    fn vertices_differing_in_one_attribute_or_holding_nan_stay_apart() {
+        let mut m = split_strip();
+        m.uvs.as_mut().unwrap()[4].x += 1e-7; // a UV seam: vertex 4 is not vertex 1
+        m.normals.as_mut().unwrap()[7] = Vec3::new(0.0, 0.6, 0.8); // a hard edge at vertex 7
+        assert_eq!(merge_identical_vertices(&mut m), 0);
+        let mut m = split_strip();
+        m.positions[1].z = -0.0;
+        m.positions[4].z = 0.0; // -0.0 == 0.0: still one vertex
+        m.normals.as_mut().unwrap()[2] = Vec3::NAN;
+        m.normals.as_mut().unwrap()[7] = Vec3::NAN; // NaN != NaN: 2 and 7 stay two vertices
+        assert_eq!(merge_identical_vertices(&mut m), 1);
+        assert_eq!(m.positions.len(), 7);
     }
 
     #[test]
