@@ -3,6 +3,7 @@
 
 pub mod example_asset;
 pub mod rss;
+pub mod tangent_cases;
 
 // Where ../shared, the Python checkers and a browser are, and what a test does without them, is
 // kiln-bake's test helper, included rather than copied.
