@@ -24,6 +24,7 @@ pub mod error;
 pub mod gates;
 pub mod html;
 pub mod incremental;
+pub mod material;
 pub mod memory;
 pub mod pipeline;
 pub mod report;

@@ -124,6 +124,8 @@ struct Run<'a> {
     asset: &'a Asset,
     progress: &'a dyn Progress,
     baked: Baked,
+    /// What fills each slot of the glb's material.
+    slots: crate::material::Slots,
 }
 
 impl Run<'_> {
@@ -265,7 +267,8 @@ impl Run<'_> {
         let nan_texels = image.data.iter().filter(|v| !v.is_finite()).count() as u64;
         let covered = baked.iter().filter(|b| **b).count();
         let mut png = None;
-        if c.output.png {
+        // The material's images are PNGs, written even when `output.png` is off.
+        if c.output.png || self.slots.uses_map_named(name) {
             let depth = if c.output.bits == 16 { BitDepth::Sixteen } else { BitDepth::Eight };
             let file = self.file_name(name, "png");
             let bytes = if name == "normal" {
@@ -301,7 +304,9 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
         config: asset.file.display().to_string(),
         ..AssetReport::default()
     };
-    let mut run = Run { asset, progress, baked: Baked { files: Vec::new(), report, pictures: Vec::new() } };
+    let slots = crate::material::slots(c);
+    let mut run =
+        Run { asset, progress, baked: Baked { files: Vec::new(), report, pictures: Vec::new() }, slots };
 
     let Inputs { mut low, high, cage, occluders, warnings, seconds } = inputs;
     run.progress.stage(&c.name, "load");
@@ -347,15 +352,16 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
             crate::config::schema::MeshFormat::Obj => "obj",
         };
         let name = format!("{}.{ext}", c.name);
-        let bytes = encode_mesh(&name, &low)?;
         r.baked.report.mesh = Some(MeshReport {
             file: name.clone(),
             vertices: low.positions.len() as u64,
             triangles: low.indices.len() as u64,
         });
-        r.baked.files.push((name, bytes));
         Ok(())
     })?;
+    // The mesh is encoded last (its material names the maps' and textures' files) but keeps
+    // its place among the outputs.
+    let mesh_position = run.baked.files.len();
     if let Some(ao) = &c.maps.ao {
         run.stage("ao", |r| {
             let settings = kiln_bake::ao::AoSettings {
@@ -387,6 +393,7 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
         run.stage("normal", |r| normal_and_height(r, &low, high, cage.as_ref()))?;
     }
 
+    let mut packed_inputs: Vec<(String, Image)> = Vec::new();
     for t in &c.textures {
         run.stage(&format!("texture {}", t.name), |r| {
             let path = asset.path(&t.file);
@@ -412,6 +419,20 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
                 texture: None,
             });
             let normal = t.role == crate::config::schema::Role::Normal;
+            if r.slots.uses_texture(&t.name) {
+                let png = match &pixels {
+                    Pixels::Eight(image) => encode_png8(image)?,
+                    Pixels::Float(image) => encode_png(image, BitDepth::Sixteen)?,
+                };
+                r.baked.files.push((r.file_name(&t.name, "png"), png));
+            }
+            if r.slots.packs(&t.name) {
+                let level0 = match &pixels {
+                    Pixels::Eight(image) => image.to_float(),
+                    Pixels::Float(image) => image.clone(),
+                };
+                packed_inputs.push((t.name.clone(), level0));
+            }
             let out = match pixels {
                 Pixels::Eight(image) => r.encode8(&t.name, image, &t.encode, normal)?,
                 Pixels::Float(image) => r.encode(&t.name, &image, &t.encode, None, normal)?,
@@ -422,7 +443,75 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
             Ok(())
         })?;
     }
+    let glb = c.output.mesh == crate::config::schema::MeshFormat::Glb;
+    let material = glb.then(|| material(&mut run, &packed_inputs)).transpose()?;
+    let name = format!("{}.{}", c.name, if glb { "glb" } else { "obj" });
+    let bytes = encode_mesh(&name, &low, material)?;
+    run.baked.files.insert(mesh_position, (name, bytes));
     Ok(run.baked)
+}
+
+/// The glb's material from the files this bake wrote (PNG per slot, the DDS beside it where
+/// the container is DDS); packs and writes the ORM image when roughness/metallic textures fill
+/// the metallic-roughness slot.
+fn material(
+    r: &mut Run,
+    packed_inputs: &[(String, Image)],
+) -> Result<kiln_bake::io::material::Material, Error> {
+    let slots = r.slots.clone();
+    Ok(kiln_bake::io::material::Material {
+        name: r.asset.config.material.name.clone(),
+        base_color: slot_texture(r, slots.base_color.as_ref(), packed_inputs)?,
+        metallic_roughness: slot_texture(r, slots.metallic_roughness.as_ref(), packed_inputs)?,
+        normal: slot_texture(r, slots.normal.as_ref(), packed_inputs)?,
+        occlusion: slot_texture(r, slots.occlusion.as_ref(), packed_inputs)?,
+        emissive: slot_texture(r, slots.emissive.as_ref(), packed_inputs)?,
+    })
+}
+
+/// The files of one material slot.
+fn slot_texture(
+    r: &mut Run,
+    source: Option<&crate::material::Source>,
+    packed_inputs: &[(String, Image)],
+) -> Result<Option<kiln_bake::io::material::MaterialTexture>, Error> {
+    use crate::material::Source;
+    use kiln_bake::io::material::MaterialTexture;
+    let dds = r.asset.config.output.container == Container::Dds;
+    Ok(match source {
+        None => None,
+        Some(Source::Map(map)) => report_map(&r.baked.report, map, dds),
+        Some(Source::Texture(name)) => {
+            let t = r.baked.report.textures.iter().find(|t| &t.name == name);
+            let dds_file = t.and_then(|t| t.texture.as_ref()).filter(|_| dds).map(|o| o.file.clone());
+            t.map(|_| MaterialTexture { png: r.file_name(name, "png"), dds: dds_file })
+        }
+        Some(Source::PackedOrm { roughness, metallic }) => {
+            let find = |n: &Option<String>| {
+                n.as_ref().and_then(|n| packed_inputs.iter().find(|(k, _)| k == n)).map(|(_, i)| i)
+            };
+            let orm = crate::material::pack_orm(find(roughness), find(metallic))
+                .map_err(|e| Error::file(&r.asset.file, format!("material.metallic_roughness: {e}")))?;
+            let file = r.file_name("orm", "png");
+            if !r.baked.files.iter().any(|(f, _)| *f == file) {
+                r.baked.files.push((file.clone(), encode_png(&orm, BitDepth::Eight)?));
+            }
+            Some(MaterialTexture { png: file, dds: None })
+        }
+    })
+}
+
+/// A baked map's PNG and (with `dds`) its DDS file, from the report.
+fn report_map(
+    report: &AssetReport,
+    map: &str,
+    dds: bool,
+) -> Option<kiln_bake::io::material::MaterialTexture> {
+    let m = report.maps.iter().find(|m| m.name == map)?;
+    Some(kiln_bake::io::material::MaterialTexture {
+        png: m.png.clone()?,
+        dds: m.texture.as_ref().filter(|_| dds).map(|t| t.file.clone()),
+    })
 }
 
 /// The normal baker's options from `[maps.normal]` (its defaults when only `[maps.height]` is
@@ -553,8 +642,12 @@ fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, Error> {
     Ok(mesh)
 }
 
-/// Encodes the output mesh (glb with its tangents, or OBJ).
-fn encode_mesh(name: &str, mesh: &Mesh) -> Result<Vec<u8>, Error> {
+/// Encodes the output mesh (glb with its tangents and material, or OBJ).
+fn encode_mesh(
+    name: &str,
+    mesh: &Mesh,
+    material: Option<kiln_bake::io::material::Material>,
+) -> Result<Vec<u8>, Error> {
     if name.ends_with(".obj") {
         mesh.validate().map_err(|m| Error::Input(format!("{name}: {m}")))?;
         let mut bytes = Vec::new();
@@ -562,6 +655,6 @@ fn encode_mesh(name: &str, mesh: &Mesh) -> Result<Vec<u8>, Error> {
             .map_err(|e| Error::Input(format!("{name}: {e}")))?;
         Ok(bytes)
     } else {
-        Ok(kiln_bake::io::gltf::encode_glb(mesh, &MeshExtras::default())?)
+        Ok(kiln_bake::io::gltf::encode_glb(mesh, &MeshExtras { material, ..MeshExtras::default() })?)
     }
 }

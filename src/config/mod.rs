@@ -458,6 +458,34 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, Error> {
         png: o.png.unwrap_or(true),
         bits: o.bits.unwrap_or(8),
     };
+    let mat = layer.material.clone().unwrap_or_default();
+    let material = resolved::Material {
+        name: mat.name.unwrap_or_else(|| name.clone()),
+        base_color: mat.base_color,
+        metallic_roughness: mat.metallic_roughness,
+        normal: mat.normal,
+        occlusion: mat.occlusion,
+        emissive: mat.emissive,
+    };
+    for (key, value) in [
+        ("base_color", &material.base_color),
+        ("metallic_roughness", &material.metallic_roughness),
+        ("normal", &material.normal),
+        ("occlusion", &material.occlusion),
+        ("emissive", &material.emissive),
+    ] {
+        let Some(v) = value else { continue };
+        let known = v == "none"
+            || (v == "ao" && ao.is_some())
+            || (v == "normal" && normal.is_some())
+            || textures.iter().any(|t| &t.name == v);
+        if !known {
+            return Err(Error::file(
+                file,
+                format!("`material.{key}` = {v:?} names no baked map (ao, normal) and no [[textures]] entry; use \"none\" for an empty slot"),
+            ));
+        }
+    }
     let gates = resolve_gates(layer.gates.clone().unwrap_or_default(), file)?;
     Ok(AssetConfig {
         schema: SCHEMA_VERSION,
@@ -472,6 +500,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, Error> {
         maps: Maps { ao, normal, height },
         textures,
         output,
+        material,
         gates,
     })
 }

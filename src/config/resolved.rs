@@ -25,8 +25,28 @@ pub struct AssetConfig {
     pub textures: Vec<Texture>,
     /// Output layout.
     pub output: Output,
+    /// The glb's material slots.
+    pub material: Material,
     /// CI gates.
     pub gates: Gates,
+}
+
+/// `[material]`: per slot the map or texture name that fills it, `None` for the role default,
+/// `Some("none")` for an empty slot (names checked against the maps and textures).
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct Material {
+    /// Material name.
+    pub name: String,
+    /// `baseColorTexture`.
+    pub base_color: Option<String>,
+    /// `metallicRoughnessTexture`.
+    pub metallic_roughness: Option<String>,
+    /// `normalTexture`.
+    pub normal: Option<String>,
+    /// `occlusionTexture`.
+    pub occlusion: Option<String>,
+    /// `emissiveTexture`.
+    pub emissive: Option<String>,
 }
 
 /// `[inputs]`.

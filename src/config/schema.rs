@@ -47,8 +47,31 @@ pub struct Layer {
     pub mips: Option<MipsLayer>,
     /// Output folder, naming and container.
     pub output: Option<OutputLayer>,
+    /// The glTF material written with the mesh: which map or texture fills which slot.
+    pub material: Option<MaterialLayer>,
     /// CI gates evaluated by `kiln check`.
     pub gates: Option<GatesLayer>,
+}
+
+/// `[material]`: the glTF 2.0 material of the baked glb. Each slot names a baked map (`ao`,
+/// `normal`) or a `[[textures]]` entry by its name, or `"none"`; unset slots take the texture of
+/// the matching role (see docs/config.md).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialLayer {
+    /// Material name (default: the asset name).
+    pub name: Option<String>,
+    /// `baseColorTexture` (default: the first `albedo` texture).
+    pub base_color: Option<String>,
+    /// `metallicRoughnessTexture` (default: the first `orm` texture, else roughness and metallic
+    /// textures packed into one ORM PNG).
+    pub metallic_roughness: Option<String>,
+    /// `normalTexture` (default: the baked normal map, else the first `normal` texture).
+    pub normal: Option<String>,
+    /// `occlusionTexture` (default: the baked AO map, else the first `ao` texture, else the ORM).
+    pub occlusion: Option<String>,
+    /// `emissiveTexture` (default: the first `emissive` texture).
+    pub emissive: Option<String>,
 }
 
 /// `[inputs]`.

@@ -623,6 +623,8 @@ pub struct MeshExtras {
     pub uv1: Option<Vec<Vec2>>,
     /// COLOR_0 as linear RGBA (e.g. per-vertex AO), one per vertex.
     pub colors: Option<Vec<Vec4>>,
+    /// The material every primitive uses (the baked maps), if any.
+    pub material: Option<super::material::Material>,
 }
 
 /// Encodes a mesh as a binary glTF 2.0 file.
@@ -630,8 +632,9 @@ pub struct MeshExtras {
 /// Layout: one node and one mesh per named range (one in all when the mesh has no ranges), each
 /// with its own compacted vertex set (vertices keep their relative order), attributes POSITION
 /// (with min/max), NORMAL, TANGENT, TEXCOORD_0, TEXCOORD_1 and COLOR_0 when present, u32 indices;
-/// chunks padded to 4 bytes (JSON with spaces, BIN with zeros). The JSON is checked by parsing it
-/// back into gltf-json's `Root` before it is written.
+/// chunks padded to 4 bytes (JSON with spaces, BIN with zeros); with a material, every primitive
+/// uses it (`materials`, `textures`, `images` by URI). The JSON is checked by parsing it back into
+/// gltf-json's `Root` before it is written.
 pub fn encode_glb(mesh: &Mesh, extras: &MeshExtras) -> Result<Vec<u8>> {
     use serde_json::json;
     let n = mesh.positions.len();
@@ -728,14 +731,18 @@ pub fn encode_glb(mesh: &Mesh, extras: &MeshExtras) -> Result<Vec<u8>> {
             json!({"bufferView": view, "componentType": 5125, "count": tris.len() * 3, "type": "SCALAR"}),
         );
         let name = if r.name.is_empty() { "mesh" } else { r.name.as_str() };
-        meshes.push(json!({"name": name, "primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "mode": 4}]}));
+        let mut primitive = json!({"attributes": attributes, "indices": accessors.len() - 1, "mode": 4});
+        if extras.material.is_some() {
+            primitive["material"] = json!(0);
+        }
+        meshes.push(json!({"name": name, "primitives": [primitive]}));
         nodes.push(json!({"name": name, "mesh": meshes.len() - 1}));
     }
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let node_ids: Vec<usize> = (0..nodes.len()).collect();
-    let doc = json!({
+    let mut doc = json!({
         "asset": {"version": "2.0", "generator": format!("kiln {}", env!("CARGO_PKG_VERSION"))},
         "scene": 0,
         "scenes": [{"nodes": node_ids}],
@@ -745,6 +752,15 @@ pub fn encode_glb(mesh: &Mesh, extras: &MeshExtras) -> Result<Vec<u8>> {
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
+    if let Some(material) = &extras.material {
+        let m = material.to_json();
+        doc["materials"] = json!(m.materials);
+        doc["textures"] = json!(m.textures);
+        doc["images"] = json!(m.images);
+        if !m.extensions_used.is_empty() {
+            doc["extensionsUsed"] = json!(m.extensions_used);
+        }
+    }
     let root: json::Root = serde_json::from_value(doc)
         .map_err(|e| Error::Invalid(format!("internal error: generated glTF does not parse: {e}")))?;
     let mut text =

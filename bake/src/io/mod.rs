@@ -6,6 +6,7 @@ pub mod gltf;
 pub mod image;
 pub mod input;
 pub mod ktx2;
+pub mod material;
 pub mod mesh;
 pub mod obj;
 

@@ -94,3 +94,20 @@ pub fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out.sort();
     out
 }
+
+/// `node` and an npm package of the repository's `node_modules` (`package.json`; `.ci/run`
+/// installs them with `npm ci`), else [`missing`]: the node binary and the script
+/// `tests/node/<script>` that uses the package.
+pub fn node_checker(script: &str, package: &str) -> Option<(PathBuf, PathBuf)> {
+    let root = bake_support::workspace();
+    let Some(node) = std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
+        .map(|d| d.join("node"))
+        .find(|p| p.is_file())
+    else {
+        return missing("node (apt-get install -y nodejs)");
+    };
+    if !root.join("node_modules").join(package).join("package.json").is_file() {
+        return missing(&format!("the npm package {package} in node_modules (npm ci)"));
+    }
+    Some((node, root.join("tests/node").join(script)))
+}
