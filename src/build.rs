@@ -64,6 +64,9 @@ pub struct AssetSummary {
     /// The error, when failed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The bake's warnings (also in its report), which the CLI prints on stderr.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// The run's summary (`kiln bake --report`).
@@ -158,6 +161,7 @@ pub fn run(inputs: &[PathBuf], options: &Options, progress: &dyn Progress) -> Re
                     seconds: 0.0,
                     gates_failed: 0,
                     error: Some(e.to_string()),
+                    warnings: Vec::new(),
                 });
                 errors.push(e);
             }
@@ -195,6 +199,7 @@ pub fn bake_asset(
         seconds: 0.0,
         gates_failed: 0,
         error: None,
+        warnings: Vec::new(),
     };
     if !options.force && incremental::is_up_to_date(out_dir, &hash) {
         return Ok(summary);
@@ -219,6 +224,7 @@ pub fn bake_asset(
     summary.status = "baked";
     summary.seconds = report.bake_seconds;
     summary.gates_failed = report.gates.iter().filter(|g| !g.passed).count();
+    summary.warnings = report.warnings.clone();
     Ok(summary)
 }
 

@@ -158,6 +158,14 @@ impl Run<'_> {
         coverage: Option<&[bool]>,
         normal: bool,
     ) -> Result<TextureOutput, Error> {
+        if image.has_alpha() {
+            let c = image.channels as usize;
+            let translucent = image.data.chunks_exact(c).filter(|t| t[c - 1] < 1.0).count();
+            let texels = image.data.len() / c;
+            if let Some(w) = bc1_alpha_warning(name, enc.format, translucent, texels) {
+                self.warn(w);
+            }
+        }
         let coverage = coverage.map(|inside| Coverage { width: image.width, height: image.height, inside });
         let t = Instant::now();
         let chain = kiln_bake::mip::generate_mips(image, &enc.mips, coverage)
@@ -185,6 +193,13 @@ impl Run<'_> {
         enc: &Encode,
         normal: bool,
     ) -> Result<TextureOutput, Error> {
+        if image.has_alpha() {
+            let c = image.channels as usize;
+            let translucent = image.data.chunks_exact(c).filter(|t| t[c - 1] < 255).count();
+            if let Some(w) = bc1_alpha_warning(name, enc.format, translucent, image.data.len() / c) {
+                self.warn(w);
+            }
+        }
         let t = Instant::now();
         let chain = kiln_bake::mip::generate_mips8(image, &enc.mips, None)
             .map_err(|e| self.failed(name, "mips", e))?;
@@ -311,6 +326,24 @@ pub fn bake(asset: &Asset, inputs: Inputs, progress: &dyn Progress) -> Result<Ba
     let Inputs { mut low, high, cage, occluders, warnings, seconds } = inputs;
     run.progress.stage(&c.name, "load");
     run.baked.report.warnings = warnings;
+    for (key, mesh) in [("inputs.low", Some(&low)), ("inputs.high", high.as_ref())] {
+        if let Some(volume) = mesh.and_then(inside_out_volume) {
+            run.warn(format!(
+                "`{key}` is inside out: it is closed and its signed volume is {volume:.4} (its triangles                  wind clockwise seen from outside, so its normals point inward and bake rays start inside);                  flip its faces"
+            ));
+        }
+    }
+    if c.atlas.use_existing_uvs {
+        if let Some(uvs) = &low.uvs {
+            let uv: Vec<glam::DVec2> = uvs.iter().map(|v| v.as_dvec2()).collect();
+            let pairs = kiln_atlas::validate::count_overlaps(&uv, &low.indices, 100_000);
+            if pairs > 0 {
+                run.warn(format!(
+                    "`inputs.low`'s UVs overlap ({pairs} triangle pairs, `atlas.use_existing_uvs`): texels they                      share hold one triangle's bake (mirrored or stacked UVs); give each triangle its own UV area"
+                ));
+            }
+        }
+    }
     run.baked.report.stages.push(StageTime { stage: "load".to_string(), seconds });
     run.progress.advance(&c.name);
 
@@ -640,6 +673,29 @@ fn atlas(r: &mut Run, low: &Mesh) -> Result<Mesh, Error> {
         preview: Some(file),
     });
     Ok(mesh)
+}
+
+/// The signed volume of `mesh` when it is closed, consistently wound and inside out (negative).
+fn inside_out_volume(mesh: &Mesh) -> Option<f64> {
+    let t = kiln_bake::weld::survey(mesh);
+    let closed = t.boundary_edges == 0 && t.non_manifold_edges == 0 && t.inconsistent_winding_edges == 0;
+    let volume = mesh.signed_volume();
+    (closed && t.triangles > 0 && volume < 0.0).then_some(volume)
+}
+
+/// The warning when a BC1 encode drops alpha: the share of texels that are not opaque.
+fn bc1_alpha_warning(
+    name: &str,
+    format: kiln_bake::texture::TextureFormat,
+    translucent: usize,
+    texels: usize,
+) -> Option<String> {
+    (format == kiln_bake::texture::TextureFormat::Bc1 && translucent > 0).then(|| {
+        format!(
+            "{name}: BC1 stores no alpha, and {:.1}% of its texels are not opaque; use bc3 or bc7 to keep it",
+            100.0 * translucent as f64 / texels.max(1) as f64
+        )
+    })
 }
 
 /// Encodes the output mesh (glb with its tangents and material, or OBJ).

@@ -72,6 +72,19 @@ impl Aabb {
 }
 
 impl Mesh {
+    /// The signed volume the triangles enclose (Σ p0 · (p1 × p2) / 6, in f64): positive when
+    /// they wind counter-clockwise seen from outside, negative for an inside-out mesh. It means
+    /// a volume only for a closed, consistently wound mesh ([`crate::weld::survey`]).
+    pub fn signed_volume(&self) -> f64 {
+        self.indices
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum()
+    }
+
     /// Bytes the mesh's vectors hold at their lengths (a named range counted as 64 B).
     pub fn heap_bytes(&self) -> u64 {
         let per_vertex = 12

@@ -50,6 +50,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let outcome = kiln::build::run(&args.inputs, &options, &bars);
     bars.clear();
     let kiln::build::Outcome { summary, errors } = outcome?;
+    if !args.common.quiet {
+        for s in &summary.assets {
+            for w in &s.warnings {
+                eprintln!("kiln: warning: {}: {w}", s.asset);
+            }
+        }
+    }
     let mut errors = errors.into_iter();
     // The first failure is returned (and printed by main); the others are printed here.
     let first_error = errors.next();
