@@ -74,16 +74,23 @@ pub fn load(asset: &Asset) -> Result<Inputs, Error> {
     let c = &asset.config;
     let start = Instant::now();
     let mut warnings = Vec::new();
-    let mut read = |path: &Path, what: &str| -> Result<Mesh, Error> {
+    // A read error names the config and its key as well as the mesh file.
+    let mut read = |path: &Path, what: &str, key: &str| -> Result<Mesh, Error> {
         let full = asset.path(path);
-        let loaded = load_mesh_with_policy(&full, &asset.read_policy())?;
+        let loaded = load_mesh_with_policy(&full, &asset.read_policy())
+            .map_err(|e| Error::file(&asset.file, format!("`{key}`: {e}")))?;
         warnings.extend(loaded.warnings.into_iter().map(|w| format!("{what} {}: {w}", full.display())));
         Ok(loaded.mesh)
     };
-    let low = read(&c.inputs.low, "low mesh")?;
-    let high = c.inputs.high.as_ref().map(|p| read(p, "high mesh")).transpose()?;
-    let cage = c.inputs.cage.as_ref().map(|p| read(p, "cage")).transpose()?;
-    let occluders = c.inputs.occluders.iter().map(|p| read(p, "occluder")).collect::<Result<Vec<_>, _>>()?;
+    let low = read(&c.inputs.low, "low mesh", "inputs.low")?;
+    let high = c.inputs.high.as_ref().map(|p| read(p, "high mesh", "inputs.high")).transpose()?;
+    let cage = c.inputs.cage.as_ref().map(|p| read(p, "cage", "inputs.cage")).transpose()?;
+    let occluders = c
+        .inputs
+        .occluders
+        .iter()
+        .map(|p| read(p, "occluder", "inputs.occluders"))
+        .collect::<Result<Vec<_>, _>>()?;
     if let Some(cage) = &cage {
         // The atlas keeps the faces and their corner order, so the cage matches the low mesh
         // triangle for triangle before and after it.

@@ -16,6 +16,9 @@ pub enum CliError {
     /// A `kiln check` gate failed (the table was already printed): exit 1.
     #[error("a check failed")]
     CheckFailed,
+    /// Bad input whose messages were already printed (before a summary): exit 2.
+    #[error("failed (reported above)")]
+    Reported,
 }
 
 impl CliError {

@@ -46,10 +46,14 @@ enum Command {
 fn main() {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
             let _ = e.print();
-            std::process::exit(code);
+            std::process::exit(0);
+        }
+        Err(e) => {
+            eprint!("{}", usage_error(&e));
+            std::process::exit(2);
         }
     };
     let result = match cli.command {
@@ -67,9 +71,30 @@ fn main() {
     match result {
         Ok(()) => {}
         Err(CliError::CheckFailed) => std::process::exit(1),
+        Err(CliError::Reported) => std::process::exit(2),
         Err(e) => {
             eprintln!("kiln: {e}");
             std::process::exit(2);
         }
     }
+}
+
+/// A parser error in kiln's `kiln: <what>: <problem>` form: `<what>` is the subcommand (or
+/// `kiln`), the problem clap's first line without its `error: ` prefix; clap's usage lines and
+/// hint follow.
+fn usage_error(e: &clap::Error) -> String {
+    let rendered = e.render().to_string();
+    let mut lines = rendered.lines();
+    let first = lines.next().unwrap_or_default();
+    let problem = first.strip_prefix("error: ").unwrap_or(first);
+    let subcommand = std::env::args()
+        .nth(1)
+        .filter(|a| <Cli as clap::CommandFactory>::command().find_subcommand(a).is_some());
+    let what = subcommand.map_or_else(|| "kiln".to_string(), |s| format!("kiln {s}"));
+    let mut out = format!("kiln: {what}: {problem}\n");
+    for l in lines {
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
 }

@@ -92,8 +92,13 @@ pub fn find_assets(args: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
             if found.len() == before {
                 return Err(Error::file(arg, format!("no *{ASSET_SUFFIX} file in this folder")));
             }
-        } else {
+        } else if arg.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(ASSET_SUFFIX)) {
             found.push(arg.clone());
+        } else {
+            return Err(Error::file(
+                arg,
+                format!("not an asset config: asset configs are named *{ASSET_SUFFIX} (kiln.toml holds a folder's defaults)"),
+            ));
         }
     }
     let mut seen = std::collections::HashSet::new();

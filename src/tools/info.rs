@@ -40,7 +40,9 @@ fn image_info(path: &Path) -> Result<Value, Error> {
 
 fn mesh_info(path: &Path, bytes: &[u8]) -> Result<Value, Error> {
     let loaded = load_mesh_bytes(path, bytes)?;
-    Ok(describe_mesh(path, &loaded.mesh, &loaded.warnings))
+    let mut v = describe_mesh(path, &loaded.mesh, &loaded.warnings);
+    v["normals_computed"] = json!(loaded.normals_computed);
+    Ok(v)
 }
 
 /// The `kiln info` JSON of a mesh.

@@ -15,6 +15,8 @@ pub struct LoadedMesh {
     pub mesh: Mesh,
     /// Non-fatal problems (skipped primitives, dropped attributes), one line each.
     pub warnings: Vec<String>,
+    /// The file had no normals: [`LoadedMesh::mesh`]'s are computed (smooth, angle-weighted).
+    pub normals_computed: bool,
 }
 
 /// Reads a mesh file (`.obj`, `.gltf`, `.glb`; glb is also recognised by its magic), validated,
@@ -67,10 +69,11 @@ pub fn load_mesh_bytes_with_policy(path: &Path, bytes: &[u8], policy: &ReadPolic
         return Err(Error::format(path, "not a mesh file kiln reads (expected .obj, .gltf or .glb)"));
     };
     mesh.validate().map_err(|m| Error::format(path, m))?;
-    if mesh.normals.is_none() {
+    let normals_computed = mesh.normals.is_none();
+    if normals_computed {
         mesh.normals = Some(crate::normals::smooth_normals(&mesh));
     }
-    Ok(LoadedMesh { mesh, warnings })
+    Ok(LoadedMesh { mesh, warnings, normals_computed })
 }
 
 /// Writes a mesh atomically as `.glb` (with `extras`) or `.obj` (TEXCOORD_1 and colours are not

@@ -18,8 +18,8 @@ pub struct Args {
     /// Texture width and height in texels.
     #[arg(long, default_value_t = 1024)]
     pub resolution: u32,
-    /// PNG bits per channel (EXR is always 32-bit float).
-    #[arg(long, default_value_t = 16, value_parser = parse_bits)]
+    /// PNG bits per channel (EXR is always 32-bit float); 8 as `kiln normal` and `output.bits`.
+    #[arg(long, default_value_t = 8, value_parser = parse_bits)]
     pub bits: u8,
     /// Rays per texel (or vertex); the maximum with adaptive sampling.
     #[arg(long, default_value_t = 256)]
@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long, num_args = 1..)]
     pub occluders: Vec<PathBuf>,
     /// Texels of dilation around the charts.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = kiln::config::DEFAULT_DILATE)]
     pub dilate: u32,
     /// Bake AO per vertex into the COLOR_0 of a glb instead of a texture.
     #[arg(long)]

@@ -30,8 +30,9 @@ pub struct Args {
     /// Which UV set receives the atlas: 0 = TEXCOORD_0, 1 = TEXCOORD_1 (keeps TEXCOORD_0).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=1))]
     pub uv_set: u8,
-    /// Align charts to 4×4 texel blocks so no BC block holds two charts.
-    #[arg(long)]
+    /// Align charts to 4×4 texel blocks so no BC block holds two charts (default true, as
+    /// `atlas.block_align`; `--block-align false` packs them tighter).
+    #[arg(long, default_value_t = true, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set)]
     pub block_align: bool,
     /// Keep the input's UV islands (TEXCOORD_0) and only rescale, rotate and repack them.
     #[arg(long)]

@@ -57,16 +57,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
             }
         }
     }
-    let mut errors = errors.into_iter();
-    // The first failure is returned (and printed by main); the others are printed here.
-    let first_error = errors.next();
-    for e in errors {
+    // Every failure is printed before the summary, so the summary is the last thing shown.
+    for e in &errors {
         eprintln!("kiln: {e}");
     }
     args.common.finish(&summary, || print_text(&summary))?;
-    match first_error {
-        Some(e) => Err(e.into()),
-        None => Ok(()),
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Reported)
     }
 }
 

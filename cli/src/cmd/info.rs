@@ -8,7 +8,8 @@ use std::path::PathBuf;
 /// Arguments of `kiln info`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The file to describe (.obj, .gltf, .glb, .png, .jpg, .exr).
+    /// The file to describe: a mesh (.obj, .gltf, .glb), an image (.png, .jpg, .exr) or a GPU
+    /// texture (.dds, .ktx2).
     pub file: PathBuf,
     /// --quiet, --json, --report (the description).
     #[command(flatten)]
@@ -38,12 +39,16 @@ fn print_text(v: &Value) {
     }
     if v["kind"] == "image" {
         println!(
-            "{file}: {} image {}x{}, {} channel(s), {} bits",
+            "{file}: {} image {}x{}, {} channel(s), {} bits, {}",
             v["format"].as_str().unwrap_or(""),
             v["width"],
             v["height"],
             v["channels"],
-            v["bit_depth"]
+            v["bit_depth"],
+            match v["declared_color_space"].as_str() {
+                Some(space) => format!("declares {space}"),
+                None => "no colour space declared".to_string(),
+            }
         );
         return;
     }
@@ -59,7 +64,11 @@ fn print_text(v: &Value) {
     );
     let attrs: Vec<&str> =
         ["normals", "uvs", "tangents"].into_iter().filter(|a| v["attributes"][a] == true).collect();
-    println!("  attributes    positions{}", attrs.iter().map(|a| format!(", {a}")).collect::<String>());
+    println!(
+        "  attributes    positions{}{}",
+        attrs.iter().map(|a| format!(", {a}")).collect::<String>(),
+        if v["normals_computed"] == true { " (normals computed: the file has none)" } else { "" }
+    );
     println!(
         "  topology      {} edges, {} boundary, {} non-manifold, {} degenerate triangles",
         v["edges"], v["boundary_edges"], v["non_manifold_edges"], v["degenerate_triangles"]

@@ -55,8 +55,8 @@ pub struct Args {
     /// Also write the miss mask (.png, 8-bit gray: fraction of each texel's samples that missed).
     #[arg(long)]
     pub miss_mask: Option<PathBuf>,
-    /// Dilation margin in texels.
-    #[arg(long, default_value_t = 16)]
+    /// Dilation margin in texels (as `kiln ao` and the configs' `dilate`).
+    #[arg(long, default_value_t = kiln::config::DEFAULT_DILATE)]
     pub dilate: u32,
     /// Each low object only sees high objects with the same base name (`bolt_low` ↔ `bolt_high`).
     #[arg(long)]
