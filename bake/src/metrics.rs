@@ -122,6 +122,30 @@ pub fn mse_rgba8(a: &[u8], b: &[u8]) -> [f64; 4] {
     mse
 }
 
+/// [`mse_rgba8`] over the texels a BC1 alpha cutoff keeps visible (source alpha ≥ `cutoff`):
+/// the colour of a cut-out texel is never seen, so it must not count. The alpha channel's
+/// error is still over every texel (it says whether the cut is right). `None` when no texel is
+/// visible.
+pub fn mse_rgba8_visible(a: &[u8], b: &[u8], cutoff: u8) -> Option<[f64; 4]> {
+    let mut mse = mse_rgba8(a, b);
+    let mut colour = [0f64; 3];
+    let mut n = 0usize;
+    for (s, d) in a.chunks_exact(4).zip(b.chunks_exact(4)).filter(|(s, _)| s[3] >= cutoff) {
+        for c in 0..3 {
+            let e = s[c] as f64 - d[c] as f64;
+            colour[c] += e * e;
+        }
+        n += 1;
+    }
+    if n == 0 {
+        return None;
+    }
+    for c in 0..3 {
+        mse[c] = colour[c] / n as f64;
+    }
+    Some(mse)
+}
+
 /// A normal map as a three-channel image: RGB as stored, or for a one- or two-channel (BC5) map
 /// x, y and the rebuilt z ([`reconstruct_z`]); a missing y reads as 0.5 (the vector's y = 0).
 pub fn normal_map_rgb(img: &Image) -> Image {
@@ -178,6 +202,19 @@ pub fn rg8_normal_error(source: &[u8], decoded: &[u8]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn visible_mse_leaves_cut_out_texels_out_of_the_colour_error() {
+        // Texel 0 visible and exact, texel 1 cut out (alpha 10 < 128) and black in the decode.
+        let src = [100, 100, 100, 255, 200, 50, 25, 10];
+        let dec = [100, 100, 100, 255, 0, 0, 0, 0];
+        let all = mse_rgba8(&src, &dec);
+        let visible = mse_rgba8_visible(&src, &dec, 128).unwrap();
+        assert!(all[0] > 0.0 && visible[..3] == [0.0; 3], "{all:?} {visible:?}");
+        assert_eq!(visible[3], all[3]);
+        assert!(mse_rgba8_visible(&src, &dec, 255).is_some());
+        assert!(mse_rgba8_visible(&src[4..], &dec[4..], 128).is_none());
+    }
     use crate::image::ColorSpace;
 
     /// A linear 1×1 image whose channels are `values`.

@@ -78,3 +78,35 @@ fn overlapping_kept_uvs_and_bc1_alpha_are_reported() {
     assert!(w.starts_with("leaf: ") && w.contains("25.0%"), "{w}");
     assert!(stderr.contains("kiln: warning: leaf: leaf: BC1"), "{stderr}");
 }
+
+#[test]
+fn compress_warns_when_bc1_drops_alpha_and_scores_a_cutout_on_visible_texels() {
+    let dir = scratch("warn-compress");
+    // Left half opaque grey, right half transparent with colour noise no one sees.
+    let mut img = Image::new(16, 16, 4, ColorSpace::Linear, 0.5);
+    for y in 0..16 {
+        for x in 0..16 {
+            let t = img.texel_mut(x, y);
+            if x < 8 {
+                t[3] = 1.0;
+            } else {
+                t[0] = ((x * 7 + y * 13) % 16) as f32 / 15.0;
+                t[3] = 0.0;
+            }
+        }
+    }
+    std::fs::write(dir.join("cut.png"), encode_png(&img, BitDepth::Eight).unwrap()).unwrap();
+    let o = run_in(&dir, &["compress", "cut.png", "-o", "a.dds", "--format", "bc1", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("kiln: warning: cut.png: BC1 stores no alpha, and 50.0%"), "{stderr}");
+    let o = run_in(
+        &dir,
+        &["compress", "cut.png", "-o", "b.dds", "--format", "bc1", "--alpha-cutoff", "0.5", "--json"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The visible half is flat grey: BC1 codes it exactly, so colour is lossless there.
+    assert!(v["psnr"].is_null(), "{v}");
+}

@@ -76,6 +76,9 @@ pub struct Report {
     pub normal_error_mean_deg: Option<f64>,
     /// BC5 with `normal_map`: the largest such angle, degrees.
     pub normal_error_max_deg: Option<f64>,
+    /// What the encode lost that the user did not ask to lose (BC1 without `--alpha-cutoff`
+    /// dropping alpha); the CLI prints them on stderr.
+    pub warnings: Vec<String>,
 }
 
 /// PSNR of 8-bit codes; `None` when lossless.
@@ -189,7 +192,11 @@ pub fn run(req: &Request) -> Result<Report, Error> {
 }
 
 fn measure(req: &Request, tex: &Texture, src: &[u8], dec: &[u8], secs: f64) -> Report {
-    let mse = metrics::mse_rgba8(src, dec);
+    // With --alpha-cutoff, colour is scored on the texels that stay visible.
+    let cutoff = req.alpha_cutoff.map(|t| (t * 255.0).round() as u8);
+    let mse = cutoff
+        .and_then(|c| metrics::mse_rgba8_visible(src, dec, c))
+        .unwrap_or_else(|| metrics::mse_rgba8(src, dec));
     let names = match tex.format {
         TextureFormat::Bc4 => "r",
         TextureFormat::Bc5 => "rg",
@@ -229,5 +236,22 @@ fn measure(req: &Request, tex: &Texture, src: &[u8], dec: &[u8], secs: f64) -> R
         psnr_channels,
         normal_error_mean_deg: mean_deg,
         normal_error_max_deg: max_deg,
+        warnings: bc1_dropped_alpha(req, tex.format, src).into_iter().collect(),
     }
+}
+
+/// The warning when BC1 without `--alpha-cutoff` drops the alpha of texels that are not opaque.
+fn bc1_dropped_alpha(req: &Request, format: TextureFormat, src: &[u8]) -> Option<String> {
+    if format != TextureFormat::Bc1 || req.alpha_cutoff.is_some() {
+        return None;
+    }
+    let translucent = src.chunks_exact(4).filter(|t| t[3] < 255).count();
+    (translucent > 0).then(|| {
+        format!(
+            "{}: BC1 stores no alpha, and {:.1}% of its texels are not opaque; use --alpha-cutoff for \
+             cut-outs, or bc3/bc7 to keep it",
+            req.input.display(),
+            100.0 * translucent as f64 / (src.len() / 4).max(1) as f64
+        )
+    })
 }

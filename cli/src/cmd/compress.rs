@@ -89,6 +89,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
         coverage_mask: args.mip.coverage_mask.clone(),
     };
     let report = kiln::tools::compress::run(&request)?;
+    if !args.common.quiet {
+        for w in &report.warnings {
+            eprintln!("kiln: warning: {w}");
+        }
+    }
     args.common.finish(&report, || {
         let db = report.psnr.map_or("lossless".to_string(), |p| format!("{p:.2} dB"));
         println!(
