@@ -107,6 +107,7 @@ fn compress_warns_when_bc1_drops_alpha_and_scores_a_cutout_on_visible_texels() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"), "{}", text(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    // The visible half is flat grey: BC1 codes it exactly, so colour is lossless there.
-    assert!(v["psnr"].is_null(), "{v}");
+    // The visible half is flat grey, which BC1 codes to within a 5:6:5 step (48 dB); the cut-out
+    // half decodes to transparent black, far from its colour noise, and is not scored.
+    assert!(v["psnr"].as_f64().unwrap() > 40.0, "{v}");
 }
