@@ -74,6 +74,7 @@ fn glb_writer_keeps_extras_and_names() {
     let extras = MeshExtras {
         uv1: Some(vec![Vec2::new(0.25, 0.5); 4]),
         colors: Some(vec![Vec4::new(0.5, 0.5, 0.5, 1.0); 4]),
+        material: None,
     };
     let path = tmp("extras.glb");
     write_mesh(&path, &mesh, &extras).unwrap();
