@@ -41,7 +41,7 @@ fn ao_png_is_identical_on_one_and_two_threads_and_reports() {
     args.extend(common);
     let out = kiln(&args, "1");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let mut args = vec!["ao", spot.to_str().unwrap(), "-o", b.to_str().unwrap(), "--bits", "16"];
+    let mut args = vec!["ao", spot.to_str().unwrap(), "-o", b.to_str().unwrap()];
     args.extend(common);
     assert!(kiln(&args, "2").status.success());
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "thread count changed the output");
