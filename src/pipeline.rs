@@ -78,7 +78,7 @@ pub fn load(asset: &Asset) -> Result<Inputs, Error> {
     let mut read = |path: &Path, what: &str, key: &str| -> Result<Mesh, Error> {
         let full = asset.path(path);
         let loaded = load_mesh_with_policy(&full, &asset.read_policy())
-            .map_err(|e| Error::file(&asset.file, format!("`{key}`: {e}")))?;
+            .map_err(|e| Error::Input(format!("{e} (`{key}` of {})", asset.file.display())))?;
         warnings.extend(loaded.warnings.into_iter().map(|w| format!("{what} {}: {w}", full.display())));
         Ok(loaded.mesh)
     };

@@ -92,7 +92,9 @@ pub fn find_assets(args: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
             if found.len() == before {
                 return Err(Error::file(arg, format!("no *{ASSET_SUFFIX} file in this folder")));
             }
-        } else if arg.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(ASSET_SUFFIX)) {
+        } else if !meta.is_file()
+            || arg.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(ASSET_SUFFIX))
+        {
             found.push(arg.clone());
         } else {
             return Err(Error::file(
