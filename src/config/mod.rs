@@ -92,8 +92,15 @@ pub fn find_assets(args: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
             if found.len() == before {
                 return Err(Error::file(arg, format!("no *{ASSET_SUFFIX} file in this folder")));
             }
-        } else {
+        } else if !meta.is_file()
+            || arg.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(ASSET_SUFFIX))
+        {
             found.push(arg.clone());
+        } else {
+            return Err(Error::file(
+                arg,
+                format!("not an asset config: asset configs are named *{ASSET_SUFFIX} (kiln.toml holds a folder's defaults)"),
+            ));
         }
     }
     let mut seen = std::collections::HashSet::new();
@@ -473,6 +480,34 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, Error> {
         png: o.png.unwrap_or(true),
         bits: o.bits.unwrap_or(8),
     };
+    let mat = layer.material.clone().unwrap_or_default();
+    let material = resolved::Material {
+        name: mat.name.unwrap_or_else(|| name.clone()),
+        base_color: mat.base_color,
+        metallic_roughness: mat.metallic_roughness,
+        normal: mat.normal,
+        occlusion: mat.occlusion,
+        emissive: mat.emissive,
+    };
+    for (key, value) in [
+        ("base_color", &material.base_color),
+        ("metallic_roughness", &material.metallic_roughness),
+        ("normal", &material.normal),
+        ("occlusion", &material.occlusion),
+        ("emissive", &material.emissive),
+    ] {
+        let Some(v) = value else { continue };
+        let known = v == "none"
+            || (v == "ao" && ao.is_some())
+            || (v == "normal" && normal.is_some())
+            || textures.iter().any(|t| &t.name == v);
+        if !known {
+            return Err(Error::file(
+                file,
+                format!("`material.{key}` = {v:?} names no baked map (ao, normal) and no [[textures]] entry; use \"none\" for an empty slot"),
+            ));
+        }
+    }
     let gates = resolve_gates(layer.gates.clone().unwrap_or_default(), file)?;
     Ok(AssetConfig {
         schema: SCHEMA_VERSION,
@@ -487,6 +522,7 @@ fn resolve(layer: Layer, file: &Path) -> Result<AssetConfig, Error> {
         maps: Maps { ao, normal, height },
         textures,
         output,
+        material,
         gates,
     })
 }

@@ -50,16 +50,22 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let outcome = kiln::build::run(&args.inputs, &options, &bars);
     bars.clear();
     let kiln::build::Outcome { summary, errors } = outcome?;
-    let mut errors = errors.into_iter();
-    // The first failure is returned (and printed by main); the others are printed here.
-    let first_error = errors.next();
-    for e in errors {
+    if !args.common.quiet {
+        for s in &summary.assets {
+            for w in &s.warnings {
+                eprintln!("kiln: warning: {}: {w}", s.asset);
+            }
+        }
+    }
+    // Every failure is printed before the summary, so the summary is the last thing shown.
+    for e in &errors {
         eprintln!("kiln: {e}");
     }
     args.common.finish(&summary, || print_text(&summary))?;
-    match first_error {
-        Some(e) => Err(e.into()),
-        None => Ok(()),
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Reported)
     }
 }
 

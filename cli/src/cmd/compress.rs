@@ -97,6 +97,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
         for note in &report.notes {
             eprintln!("kiln: note: {note}");
         }
+        for w in &report.warnings {
+            eprintln!("kiln: warning: {w}");
+        }
     }
     args.common.finish(&report, || {
         if let (Some(hdr), Some(replaced)) = (&report.hdr, &report.replaced) {
