@@ -196,13 +196,7 @@ pub fn run(req: &Request) -> Result<Report, Error> {
                     ),
                 ));
             }
-            let levels: Vec<Image> = if req.mips {
-                kiln_bake::mip::generate_mips_owned(image, &req.mip, mask)
-                    .map_err(|e| Error::file(&req.input, e))?
-                    .levels
-            } else {
-                vec![image]
-            };
+            let levels = float_levels(req, image, mask)?;
             let rgba = levels
                 .iter()
                 .map(bc::rgba8_from_image)
@@ -296,6 +290,16 @@ fn bc1_dropped_alpha(req: &Request, format: TextureFormat, src: &[u8]) -> Option
     })
 }
 
+/// The float levels to encode: `image` alone, or its mip chain with `--mips`.
+fn float_levels(req: &Request, image: Image, mask: Option<Coverage>) -> Result<Vec<Image>, Error> {
+    if !req.mips {
+        return Ok(vec![image]);
+    }
+    let chain =
+        kiln_bake::mip::generate_mips_owned(image, &req.mip, mask).map_err(|e| Error::file(&req.input, e))?;
+    Ok(chain.levels)
+}
+
 /// [`run`] for BC6H: float levels, replaced values counted, HDR figures.
 fn run_bc6h(req: &Request, format: TextureFormat) -> Result<Report, Error> {
     if req.srgb {
@@ -330,13 +334,7 @@ fn run_bc6h(req: &Request, format: TextureFormat) -> Result<Report, Error> {
         _ => None,
     };
     let mask = inside.as_deref().map(|inside| Coverage { width, height, inside });
-    let levels: Vec<Image> = if req.mips {
-        kiln_bake::mip::generate_mips_owned(image, &req.mip, mask)
-            .map_err(|e| Error::file(&req.input, e))?
-            .levels
-    } else {
-        vec![image]
-    };
+    let levels = float_levels(req, image, mask)?;
     let start = std::time::Instant::now();
     let (tex, _) = bc::compress_bc6h(&levels, format, req.quality).map_err(|e| Error::file(&req.input, e))?;
     let encode_seconds = start.elapsed().as_secs_f64();

@@ -343,12 +343,7 @@ fn principal_axis(x: &[[f32; 3]; 16], mask: u16) -> ([f32; 3], [f32; 3]) {
     let mut cov = [0.0f32; 6]; // xx xy xz yy yz zz
     for t in (0..16).filter(|t| mask & (1 << t) != 0) {
         let d = [x[t][0] - mean[0], x[t][1] - mean[1], x[t][2] - mean[2]];
-        cov[0] += d[0] * d[0];
-        cov[1] += d[0] * d[1];
-        cov[2] += d[0] * d[2];
-        cov[3] += d[1] * d[1];
-        cov[4] += d[1] * d[2];
-        cov[5] += d[2] * d[2];
+        super::add_outer_product(&mut cov, d);
     }
     // Start from the row of largest norm so a degenerate start can't happen.
     let rows = [[cov[0], cov[1], cov[2]], [cov[1], cov[3], cov[4]], [cov[2], cov[4], cov[5]]];

@@ -173,6 +173,17 @@ impl<'a> BlockSlots<'a> {
     }
 }
 
+/// Adds d·dᵀ to the upper triangle `cov` (xx xy xz yy yz zz) of a 3×3 covariance sum.
+#[inline(always)]
+pub(crate) fn add_outer_product(cov: &mut [f32; 6], d: [f32; 3]) {
+    cov[0] += d[0] * d[0];
+    cov[1] += d[0] * d[1];
+    cov[2] += d[0] * d[2];
+    cov[3] += d[1] * d[1];
+    cov[4] += d[1] * d[2];
+    cov[5] += d[2] * d[2];
+}
+
 /// The 16 texels of block (bx, by) of an RGBA8 level, edges replicated past the border.
 #[inline]
 fn gather(rgba: &[u8], width: usize, height: usize, bx: usize, by: usize) -> [[u8; 4]; 16] {

@@ -331,12 +331,7 @@ fn axis_fit(blk: &Block, sel: impl Fn(usize) -> bool) -> ([[f32; 3]; 2], f32) {
     let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
     for t in (0..16).filter(|&t| sel(t)) {
         let d = [blk.u[t][0] - mean[0], blk.u[t][1] - mean[1], blk.u[t][2] - mean[2]];
-        cov[0] += d[0] * d[0];
-        cov[1] += d[0] * d[1];
-        cov[2] += d[0] * d[2];
-        cov[3] += d[1] * d[1];
-        cov[4] += d[1] * d[2];
-        cov[5] += d[2] * d[2];
+        crate::bc::add_outer_product(&mut cov, d);
         for c in 0..3 {
             lo[c] = lo[c].min(blk.u[t][c]);
             hi[c] = hi[c].max(blk.u[t][c]);
