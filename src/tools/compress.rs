@@ -245,6 +245,18 @@ fn measure(req: &Request, tex: &Texture, src: &[u8], dec: &[u8], secs: f64) -> R
     } else {
         (None, None)
     };
+    Report {
+        psnr: psnr8(headline),
+        psnr_channels,
+        normal_error_mean_deg: mean_deg,
+        normal_error_max_deg: max_deg,
+        warnings: bc1_dropped_alpha(req, tex.format, src).into_iter().collect(),
+        ..container_report(req, tex, secs)
+    }
+}
+
+/// The report of the written container `tex`, encoded in `secs`, with no quality figures yet.
+fn container_report(req: &Request, tex: &Texture, secs: f64) -> Report {
     let texels: f64 = (0..tex.levels.len())
         .map(|i| {
             let (w, h) = tex.level_dims(i);
@@ -263,14 +275,14 @@ fn measure(req: &Request, tex: &Texture, src: &[u8], dec: &[u8], secs: f64) -> R
         bytes: tex.levels.iter().map(Vec::len).sum(),
         encode_seconds: secs,
         megapixels_per_second: if secs > 0.0 { texels / secs / 1e6 } else { 0.0 },
-        psnr: psnr8(headline),
-        psnr_channels,
-        normal_error_mean_deg: mean_deg,
-        normal_error_max_deg: max_deg,
+        psnr: None,
+        psnr_channels: BTreeMap::new(),
+        normal_error_mean_deg: None,
+        normal_error_max_deg: None,
         hdr: None,
         replaced: None,
         notes: Vec::new(),
-        warnings: bc1_dropped_alpha(req, tex.format, src).into_iter().collect(),
+        warnings: Vec::new(),
     }
 }
 
@@ -355,28 +367,7 @@ fn run_bc6h(req: &Request, format: TextureFormat) -> Result<Report, Error> {
         .zip(q.tone_mapped_psnr)
         .map(|(ev, p)| (format!("{ev:+}ev"), Some(p).filter(|p| p.is_finite())))
         .collect();
-    let texels: f64 = (0..tex.levels.len())
-        .map(|i| {
-            let (w, h) = tex.level_dims(i);
-            w as f64 * h as f64
-        })
-        .sum();
     Ok(Report {
-        input: req.input.display().to_string(),
-        output: req.output.display().to_string(),
-        format: tex.format.name().to_string(),
-        srgb: false,
-        quality: req.quality.name().to_string(),
-        width: tex.width,
-        height: tex.height,
-        levels: tex.levels.len(),
-        bytes: tex.levels.iter().map(Vec::len).sum(),
-        encode_seconds,
-        megapixels_per_second: if encode_seconds > 0.0 { texels / encode_seconds / 1e6 } else { 0.0 },
-        psnr: None,
-        psnr_channels: BTreeMap::new(),
-        normal_error_mean_deg: None,
-        normal_error_max_deg: None,
         hdr: Some(HdrFigures {
             rmsle: q.rmsle,
             tone_mapped_psnr_db,
@@ -384,6 +375,6 @@ fn run_bc6h(req: &Request, format: TextureFormat) -> Result<Report, Error> {
         }),
         replaced: Some(replaced),
         notes,
-        warnings: Vec::new(),
+        ..container_report(req, &tex, encode_seconds)
     })
 }
